@@ -1,0 +1,82 @@
+# rotord: one entry point.  make | make run | make test | make asan | make bench
+# Package list: deps/packages.txt (read here, by .ci/run and docker/Dockerfile).
+
+CC       ?= cc
+BUILD    ?= build
+OPT      ?= -O2
+SAN      ?=
+CFLAGS   ?= $(OPT) -g
+CFLAGS   += -std=c11 -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes \
+            -D_DEFAULT_SOURCE -D_POSIX_C_SOURCE=200809L -I. \
+            -I/usr/include/x86_64-linux-gnu/openblas-pthread $(SAN)
+LDFLAGS  += $(SAN)
+MATH_LIBS = -llapacke -lopenblas -lfftw3 -lm -lpthread
+API_LIBS  = -ljansson -lcrypto
+SRV_LIBS  = -lmicrohttpd -lsqlite3
+
+CORE_SRC  := $(wildcard core/*.c)
+API_SRC   := $(wildcard api/*.c)
+SRV_SRC   := $(filter-out server/main.c,$(wildcard server/*.c))
+CORE_OBJ  := $(CORE_SRC:%.c=$(BUILD)/obj/%.o)
+API_OBJ   := $(API_SRC:%.c=$(BUILD)/obj/%.o)
+SRV_OBJ   := $(SRV_SRC:%.c=$(BUILD)/obj/%.o)
+UNIT_SRC  := $(wildcard tests/unit/test_*.c)
+UNIT_BIN  := $(UNIT_SRC:tests/unit/%.c=$(BUILD)/tests/%)
+
+PROGRAMS  := $(BUILD)/rotor $(if $(wildcard server/main.c),$(BUILD)/rotord)
+
+.PHONY: all deps run test unit e2e asan clean paper
+all: $(PROGRAMS)
+
+deps:
+	@deps/install.sh build run test
+
+$(BUILD)/obj/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) -MMD -MP -c $< -o $@
+
+$(BUILD)/librotorcore.a: $(CORE_OBJ)
+	@mkdir -p $(dir $@)
+	$(AR) rcs $@ $^
+$(BUILD)/librotorapi.a: $(API_OBJ)
+	@mkdir -p $(dir $@)
+	$(AR) rcs $@ $^
+$(BUILD)/librotorsrv.a: $(SRV_OBJ)
+	@mkdir -p $(dir $@)
+	$(AR) rcs $@ $^
+
+$(BUILD)/rotor: $(BUILD)/obj/cli/rotor.o $(BUILD)/librotorapi.a $(BUILD)/librotorcore.a
+	$(CC) $(LDFLAGS) -o $@ $^ $(API_LIBS) $(MATH_LIBS)
+$(BUILD)/rotord: $(BUILD)/obj/server/main.o $(BUILD)/librotorsrv.a $(BUILD)/librotorapi.a $(BUILD)/librotorcore.a
+	$(CC) $(LDFLAGS) -o $@ $^ $(SRV_LIBS) $(API_LIBS) $(MATH_LIBS)
+
+$(BUILD)/tests/%: $(BUILD)/obj/tests/unit/%.o $(if $(SRV_OBJ),$(BUILD)/librotorsrv.a) $(BUILD)/librotorapi.a $(BUILD)/librotorcore.a
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) -o $@ $^ -lcmocka $(if $(SRV_OBJ),$(SRV_LIBS)) $(API_LIBS) $(MATH_LIBS)
+
+# The README's test command: unit tests (cmocka), then end-to-end tests.
+test: deps
+	@$(MAKE) --no-print-directory unit e2e
+
+unit: $(UNIT_BIN) $(PROGRAMS)
+	@tests/run-unit.sh $(UNIT_BIN)
+
+e2e: $(PROGRAMS)
+	@tests/run-e2e.sh $(BUILD)
+
+# Sanitizers: the whole suite under ASan + UBSan in a separate build tree.
+asan: deps
+	@$(MAKE) --no-print-directory BUILD=build-asan OPT=-O1 CC=clang \
+	  SAN="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all" \
+	  unit e2e
+
+run: deps all
+	@tests/../cli/run-paper.sh $(BUILD)
+
+clean:
+	rm -rf build build-asan build-tsan out
+
+# Rules of the parts (server, fuzz, bench, ...) live in mk/*.mk.
+-include mk/*.mk
+
+-include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

@@ -1,0 +1,71 @@
+/* api/job.h - a request document turned into runnable tasks and back into a
+ * result document.  This is all that server/, cli/ and MPI runners use:
+ * they move texts and run tasks, never touching the model.
+ *
+ * Flow: api_job_create(request text) validates and normalises it (problem
+ * document on failure); the job has api_job_task_count() tasks, run with
+ * api_job_run_task() (distinct tasks may run concurrently on distinct
+ * threads unless api_job_is_sequential()); api_job_result() then writes
+ * the result document.  Texts handed out are owned by the job unless the
+ * comment says "allocates" (then free() them).
+ *
+ * Thread safety: one api_job may be shared by the threads running its
+ * tasks; everything else on a job is single-threaded.  No jansson tree is
+ * shared between threads.
+ */
+#ifndef API_JOB_H
+#define API_JOB_H
+
+#include <stddef.h>
+
+typedef struct api_job api_job;
+
+typedef enum api_status {
+    API_OK = 0,
+    API_EINVALID,     /* bad request: problem document (400) */
+    API_EFAILED,      /* the run failed: problem document (cause, time, speed) */
+    API_ECANCELLED,
+    API_ENOMEM
+} api_status;
+
+/* Parses, validates and normalises a request document (JSON text, len
+ * bytes, duplicate keys rejected).  On API_OK *job is set; otherwise
+ * *problem receives a problem document (RFC 9457, "errors" with JSON
+ * pointers) that the caller frees.  Allocates *job: free with api_job_free. */
+api_status api_job_create(const char *text, size_t len, api_job **job, char **problem);
+void api_job_free(api_job *job);
+
+/* The normalised request, canonical form (sorted keys, compact): the text
+ * whose SHA-256 is the request hash. */
+const char *api_job_canonical(const api_job *job);
+/* Lower-case hex SHA-256 of the canonical form (64 chars). */
+const char *api_job_hash(const api_job *job);
+/* "response", "bifurcation", "waterfall" or "campbell". */
+const char *api_job_analysis(const api_job *job);
+
+int api_job_task_count(const api_job *job);
+int api_job_is_sequential(const api_job *job);
+
+/* Progress of one task, 0..1; called from the thread running it. */
+typedef void (*api_progress_fn)(void *ctx, int task, double fraction);
+
+/* Runs task i.  cancel (may be NULL) is polled; returns API_OK,
+ * API_ECANCELLED, or API_EFAILED (a response run failed: the job fails;
+ * a failed sweep point is data in the result and returns API_OK). */
+api_status api_job_run_task(api_job *job, int i, const volatile int *cancel,
+                            api_progress_fn progress, void *ctx);
+
+/* After every task ran: the result document (allocates *result) or, for a
+ * failed job, its problem document (allocates *problem).  wall_s is the
+ * measured wall time written to stats.wall_s. */
+api_status api_job_result(api_job *job, double wall_s, char **result, char **problem);
+
+/* The default model as JSON (the object a request's "model" patches).
+ * Allocates. */
+char *api_preset_json(const char *name);
+
+/* A problem document for the caller's own errors (status, title, detail).
+ * Allocates. */
+char *api_problem(int status, const char *title, const char *detail);
+
+#endif

@@ -1,0 +1,142 @@
+/* core/analysis.h - what is read off rotor runs: spectra, Poincare regimes,
+ * Campbell diagrams, and sweeps split into independent tasks.
+ *
+ * Thread safety: rotor_spectrum() may run concurrently (FFTW plans are made
+ * once per size under a mutex, only fftw_execute runs in parallel);
+ * rotor_regime_classify() and rotor_campbell_point() are pure; distinct
+ * tasks of one rotor_sweep may run on distinct threads at once, except for a
+ * sequential (continuation) sweep whose tasks must run in order.
+ */
+#ifndef ROTOR_ANALYSIS_H
+#define ROTOR_ANALYSIS_H
+
+#include "core/rotor.h"
+
+/* ---- spectrum (MODEL.md s10) ------------------------------------------ */
+
+#define ROTOR_MAX_PEAKS 10
+
+typedef struct rotor_peak {
+    double order, freq_hz, amp;
+} rotor_peak;
+
+typedef struct rotor_spectrum {
+    int n_bins;          /* N/2 + 1 */
+    double df_hz;        /* bin spacing */
+    double f_rot_hz;     /* speed / 2 pi */
+    double *amp;         /* n_bins single-sided amplitudes [m] */
+    int n_peaks;
+    rotor_peak peaks[ROTOR_MAX_PEAKS];
+} rotor_spectrum;
+
+/* Spectrum of n samples at step dt of a run at speed [rad/s]: mean removed,
+ * periodic Hann window, A_k = 2|X_k| / sum(w).  Allocates amp: free with
+ * rotor_spectrum_free. */
+rotor_status rotor_spectrum_compute(const double *signal, int n, double dt, double speed,
+                                    rotor_spectrum *out, rotor_error *err);
+void rotor_spectrum_free(rotor_spectrum *s);
+/* Releases the cached FFTW plans (at program exit). */
+void rotor_spectrum_cleanup(void);
+
+/* ---- Poincare regimes -------------------------------------------------- */
+
+typedef enum rotor_regime {
+    ROTOR_REGIME_PERIOD_1 = 0, ROTOR_REGIME_PERIOD_N, ROTOR_REGIME_QUASI_PERIODIC,
+    ROTOR_REGIME_CHAOTIC, ROTOR_REGIME_UNRESOLVED
+} rotor_regime;
+
+const char *rotor_regime_name(rotor_regime r);   /* "period-1", "period-n", ... */
+
+/* Number of distinct values (MODEL.md s10): sort, 1 + gaps > tol. */
+int rotor_distinct_count(const double *p, int n, double tol);
+
+/* Classifies the once-per-revolution samples p[0..n-1] of one DOF whose
+ * peak-to-peak over the whole record is p2p.  *period is n for period-n,
+ * 1 for period-1, 0 otherwise.  The rule is documented in docs/model.md. */
+rotor_regime rotor_regime_classify(const double *p, int n, double p2p, int *period);
+
+/* ---- Campbell diagram --------------------------------------------------- */
+
+typedef struct rotor_campbell_mode {
+    double freq;        /* damped natural frequency Im(lambda) [rad/s] */
+    double zeta;        /* damping ratio -Re(lambda)/|lambda| */
+    double whirl;       /* sum Im(X conj(Y)) normalised to [-1, 1]; > 0 forward */
+} rotor_campbell_mode;
+
+/* Damped modes of the linearised spinning system at speed (state-space
+ * eigenproblem, bearings at the static tangent; MODEL.md s10), ascending
+ * in frequency, modes with zeta > 0.5 dropped.  Up to max_modes are written
+ * to modes; *n_modes their count.  Eigenvectors (translational x, y part,
+ * complex, interleaved re/im, length 2*dof each) go to vecs when not NULL,
+ * for mode tracking across speeds. */
+rotor_status rotor_campbell_point(const rotor_system *sys, double speed,
+                                  const rotor_maneuver *mv, int max_modes,
+                                  rotor_campbell_mode *modes, double *vecs, int *n_modes,
+                                  rotor_error *err);
+
+/* ---- sweeps as tasks ----------------------------------------------------- */
+
+typedef enum rotor_analysis {
+    ROTOR_ANALYSIS_RESPONSE = 0, ROTOR_ANALYSIS_BIFURCATION, ROTOR_ANALYSIS_WATERFALL,
+    ROTOR_ANALYSIS_CAMPBELL
+} rotor_analysis;
+
+/* One point of a sweep: the whole case it runs. */
+typedef struct rotor_point {
+    rotor_model model;
+    rotor_run run;
+} rotor_point;
+
+/* Sets point p (a copy of the base) to sweep value v.  Must be pure and
+ * thread-safe; returns ROTOR_OK or fills err. */
+typedef rotor_status (*rotor_point_apply_fn)(void *ctx, double v, rotor_point *p,
+                                             rotor_error *err);
+
+typedef struct rotor_point_result {
+    rotor_status status;          /* ROTOR_OK or the point's failure */
+    rotor_error error;
+    /* bifurcation */
+    int n_poincare;
+    double *poincare;             /* the kept DOF's Poincare values */
+    rotor_regime regime;
+    int period;
+    double p2p;
+    /* waterfall */
+    int n_bins;                   /* bins kept (up to max_order) */
+    double *amp;                  /* kept DOF's spectrum amplitudes */
+    double bin_order;             /* order spacing of the bins */
+    /* campbell */
+    int n_modes;
+    rotor_campbell_mode *modes;
+    double *vecs;                 /* n_modes * 4 * dof (tracking data) */
+    /* solver stats */
+    long steps, newton_iterations;
+} rotor_point_result;
+
+typedef struct rotor_sweep_config {
+    rotor_analysis analysis;      /* BIFURCATION, WATERFALL or CAMPBELL */
+    int continuation;             /* carry the state point to point */
+    int dof;                      /* global DOF index kept (Poincare / spectrum) */
+    double max_order;             /* waterfall: orders kept, e.g. 10 */
+    int max_modes;                /* campbell: modes per speed, e.g. 12 */
+} rotor_sweep_config;
+
+typedef struct rotor_sweep rotor_sweep;
+
+/* Copies base and values; apply (with ctx, which must outlive the sweep)
+ * makes each point.  Allocates: free with rotor_sweep_free. */
+rotor_status rotor_sweep_create(const rotor_sweep_config *cfg, const rotor_point *base,
+                                const double *values, int n_values, rotor_point_apply_fn apply,
+                                void *ctx, rotor_sweep **out, rotor_error *err);
+void rotor_sweep_free(rotor_sweep *sw);
+int rotor_sweep_task_count(const rotor_sweep *sw);
+int rotor_sweep_is_sequential(const rotor_sweep *sw);
+/* Runs task i (one sweep value).  A failing point is recorded in its
+ * result and ROTOR_OK returned; only cancellation or an allocation
+ * failure returns an error. */
+rotor_status rotor_sweep_run_task(rotor_sweep *sw, int i, const volatile int *cancel,
+                                  rotor_error *err);
+const rotor_point_result *rotor_sweep_result(const rotor_sweep *sw, int i);
+double rotor_sweep_value(const rotor_sweep *sw, int i);
+
+#endif
