@@ -176,16 +176,24 @@ typedef struct rotor_run {
     rotor_maneuver maneuver;
     rotor_solver solver;
     int unbalance;                /* 1: apply disk unbalance (default) */
+    int linear_bearings;          /* 1: ball bearings replaced by their static
+                                     tangent (a linear floor for benchmarks) */
     /* Recorded channels: global DOF indices of x (y is dof+1) per output
      * node; the first n_out are recorded at full rate over record_revs. */
     int n_out;
     int out_dof[ROTOR_MAX_OUTPUT_NODES];
 } rotor_run;
 
+/* A run at speed with the defaults: no maneuver, unbalance on, solver
+ * defaults, output disk 1 when the model has one (else node 1). */
+void rotor_run_defaults(const rotor_system *sys, double speed, rotor_run *run);
+
 /* Initial state for continuation; NULL state means the static equilibrium. */
 typedef struct rotor_state {
     double *x, *v;      /* length dof, owned by whoever allocated them */
-    double cage_phase;  /* cage angle offset [rad] at t = 0 */
+    double cage_phase;  /* cage clock at t = 0 as a shaft angle [rad]: the
+                           cage of bearing b stands at
+                           r_i/(R_o + r_i) (cage_phase + speed t) */
 } rotor_state;
 
 typedef struct rotor_rub_stats {

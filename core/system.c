@@ -1,0 +1,523 @@
+/* core/system.c - assembly of the global matrices (MODEL.md s1-s3), the
+ * static equilibrium (s6), the modal problem and Rayleigh damping (s3),
+ * and the frequency-domain unbalance response. */
+#include "core/internal.h"
+
+#include <complex.h>
+#include <lapacke.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+double *dense_alloc(int rows, int cols)
+{
+    return calloc((size_t)rows * (size_t)cols, sizeof(double));
+}
+
+int dense_invert(double *A, int n)
+{
+    lapack_int *ipiv = malloc((size_t)n * sizeof *ipiv);
+    if (!ipiv)
+        return -1;
+    lapack_int info = LAPACKE_dgetrf(LAPACK_ROW_MAJOR, n, n, A, n, ipiv);
+    if (info == 0)
+        info = LAPACKE_dgetri(LAPACK_ROW_MAJOR, n, A, n, ipiv);
+    free(ipiv);
+    return (int)info;
+}
+
+void dense_matvec(const double *A, int rows, int cols, const double *x, double *y)
+{
+    for (int i = 0; i < rows; i++) {
+        const double *a = A + (size_t)i * cols;
+        double s = 0;
+        for (int j = 0; j < cols; j++)
+            s += a[j] * x[j];
+        y[i] = s;
+    }
+}
+
+/* Adds the 8x8 element matrix E at global DOF offset o of the n x n A. */
+static void add_element(double *A, int n, int o, const double *E, double scale)
+{
+    for (int i = 0; i < 8; i++)
+        for (int j = 0; j < 8; j++)
+            A[(o + i) * n + o + j] += scale * E[8 * i + j];
+}
+
+/* Adds the 2x2 coupling k between DOF pair a (x, y) and pair b (or ground
+ * when b < 0) as a spring: +k on aa and bb, -k on ab and ba. */
+static void add_pair(double *A, int n, int a, int b, const double k[4])
+{
+    for (int i = 0; i < 2; i++)
+        for (int j = 0; j < 2; j++) {
+            A[(a + i) * n + a + j] += k[2 * i + j];
+            if (b >= 0) {
+                A[(b + i) * n + b + j] += k[2 * i + j];
+                A[(a + i) * n + b + j] -= k[2 * i + j];
+                A[(b + i) * n + a + j] -= k[2 * i + j];
+            }
+        }
+}
+
+static int node_dof(int node) { return 4 * (node - 1); }
+
+void system_bearing_forces(const rotor_system *sys, const double *x, double theta, double *f,
+                           double *Kt)
+{
+    for (int b = 0; b < sys->model.n_bearings; b++) {
+        const rotor_bearing *br = &sys->model.bearings[b];
+        if (br->type != ROTOR_BEARING_BALL)
+            continue;
+        int a = node_dof(br->node), r = sys->ring_dof[b];
+        double F[2], J[4];
+        bearing_force(br, x[a] - x[r], x[a + 1] - x[r + 1], cos(theta), sin(theta), F, J);
+        /* force on the shaft node is -F, on the ring +F (eq. 30, MODEL.md s4);
+         * as internal forces on the left-hand side: +F at the node, -F at the ring */
+        f[a] += F[0];
+        f[a + 1] += F[1];
+        f[r] -= F[0];
+        f[r + 1] -= F[1];
+        if (Kt)
+            add_pair(Kt, sys->n, a, r, J);
+    }
+}
+
+void system_linearised(const rotor_system *sys, const rotor_maneuver *mv, double speed,
+                       double *K_lin, double *D)
+{
+    int n = sys->n;
+    size_t nn = (size_t)n * n;
+    if (K_lin) {
+        memcpy(K_lin, sys->K, nn * sizeof *K_lin);
+        for (int b = 0; b < sys->model.n_bearings; b++)
+            if (sys->model.bearings[b].type == ROTOR_BEARING_BALL)
+                add_pair(K_lin, n, node_dof(sys->model.bearings[b].node), sys->ring_dof[b],
+                         sys->tangent[b]);
+    }
+    if (D) {
+        for (size_t i = 0; i < nn; i++)
+            D[i] = sys->C[i] + speed * sys->G[i];
+    }
+    if (mv)
+        maneuver_loads(sys, mv, speed, NULL, K_lin, D);
+}
+
+static rotor_status assemble(rotor_system *s, rotor_error *err)
+{
+    const rotor_model *m = &s->model;
+    int n = s->n;
+    double E8[64];
+    double zc = 0;
+    for (int e = 0; e < m->n_elements; e++) {
+        const rotor_element *el = &m->elements[e];
+        int o = 4 * e;
+        s->z[e + 1] = s->z[e] + el->L;
+        beam_mass_translational(m->rho, el->R, el->r, el->L, E8);
+        add_element(s->M, n, o, E8, 1);
+        if (m->shaft_gravity) {
+            /* consistent load -g M_T e_y: rows of the y DOFs summed over
+             * the y columns (MODEL.md s7) */
+            for (int i = 0; i < 8; i++)
+                s->f_g[o + i] -= m->g * (E8[8 * i + 1] + E8[8 * i + 5]);
+        }
+        beam_mass_rotary(m->rho, el->R, el->r, el->L, E8);
+        add_element(s->M, n, o, E8, 1);
+        beam_stiffness(m->E, el->R, el->r, el->L, E8);
+        add_element(s->K, n, o, E8, 1);
+        beam_gyroscopic(m->rho, el->R, el->r, el->L, E8);
+        add_element(s->G, n, o, E8, 1);
+    }
+    /* axial origin of the maneuver arms: mid-point of the bearings */
+    if (m->n_bearings > 0) {
+        double lo = 1e300, hi = -1e300;
+        for (int b = 0; b < m->n_bearings; b++) {
+            double zb = s->z[m->bearings[b].node - 1];
+            lo = fmin(lo, zb);
+            hi = fmax(hi, zb);
+        }
+        zc = 0.5 * (lo + hi);
+    } else {
+        zc = 0.5 * s->z[s->nodes - 1];
+    }
+    for (int d = 0; d < m->n_disks; d++) {
+        const rotor_disk *k = &m->disks[d];
+        int o = node_dof(k->node);
+        s->M[o * n + o] += k->m;
+        s->M[(o + 1) * n + o + 1] += k->m;
+        s->M[(o + 2) * n + o + 2] += k->Id;
+        s->M[(o + 3) * n + o + 3] += k->Id;
+        /* I_d tx'' + I_p W ty' = M_x, I_d ty'' - I_p W tx' = M_y (MODEL.md s2) */
+        s->G[(o + 2) * n + o + 3] += k->Ip;
+        s->G[(o + 3) * n + o + 2] -= k->Ip;
+        s->f_g[o + 1] -= k->m * m->g;
+        s->lumped[s->n_lumped++] = (rotor_lumped){.dof = o, .m = k->m, .z = s->z[k->node - 1] - zc,
+                                                  .disk = d};
+    }
+    for (int b = 0; b < m->n_bearings; b++) {
+        const rotor_bearing *br = &m->bearings[b];
+        int a = node_dof(br->node);
+        if (br->type == ROTOR_BEARING_LINEAR) {
+            double k[4] = {br->kxx, br->kxy, br->kyx, br->kyy};
+            double c[4] = {br->cxx, br->cxy, br->cyx, br->cyy};
+            add_pair(s->K, n, a, -1, k);
+            add_pair(s->C, n, a, -1, c);
+            continue;
+        }
+        int r = s->ring_dof[b];
+        s->M[r * n + r] += br->ring_m;
+        s->M[(r + 1) * n + r + 1] += br->ring_m;
+        double k[4] = {br->ring_k, 0, 0, br->ring_k};
+        double c[4] = {br->ring_c, 0, 0, br->ring_c};
+        add_pair(s->K, n, r, -1, k);
+        add_pair(s->C, n, r, -1, c);
+        s->f_g[r + 1] -= br->ring_m * m->g;
+        s->lumped[s->n_lumped++] = (rotor_lumped){.dof = r, .m = br->ring_m,
+                                                  .z = s->z[br->node - 1] - zc, .disk = -1};
+    }
+    double w = 0;
+    for (int i = 0; i < n; i++)
+        if (i < s->n_shaft ? i % 4 < 2 : 1)
+            w += fabs(s->f_g[i]);
+    s->weight = w;
+    (void)err;
+    return ROTOR_OK;
+}
+
+static double max_abs(const double *v, int n)
+{
+    double m = 0;
+    for (int i = 0; i < n; i++)
+        m = fmax(m, fabs(v[i]));
+    return m;
+}
+
+/* Residual K x + f_b(x) - f_g (MODEL.md s6), tangent to J when not NULL. */
+static void static_residual(const rotor_system *s, const double *x, double *res, double *J)
+{
+    int n = s->n;
+    dense_matvec(s->K, n, n, x, res);
+    for (int i = 0; i < n; i++)
+        res[i] -= s->f_g[i];
+    if (J)
+        memcpy(J, s->K, (size_t)n * n * sizeof *J);
+    system_bearing_forces(s, x, 0, res, J);
+}
+
+/* MODEL.md s6: start from soft linear springs (1e7 N/m) in place of the
+ * ball bearings, which puts balls in contact, then Newton with
+ * backtracking to a residual below 1e-9 of the weight. */
+static rotor_status static_equilibrium(rotor_system *s, rotor_error *err)
+{
+    int n = s->n;
+    rotor_status st = ROTOR_OK;
+    double *J = dense_alloc(n, n), *res = dense_alloc(n, 1), *dx = dense_alloc(n, 1),
+           *xt = dense_alloc(n, 1), *rt = dense_alloc(n, 1);
+    lapack_int *ipiv = malloc((size_t)n * sizeof *ipiv);
+    if (!J || !res || !dx || !xt || !rt || !ipiv) {
+        st = rotor_fail(err, ROTOR_ENOMEM, "static_equilibrium", "out of memory");
+        goto done;
+    }
+    memcpy(J, s->K, (size_t)n * n * sizeof *J);
+    for (int b = 0; b < s->model.n_bearings; b++) {
+        if (s->model.bearings[b].type != ROTOR_BEARING_BALL)
+            continue;
+        double k[4] = {1e7, 0, 0, 1e7};
+        add_pair(J, n, node_dof(s->model.bearings[b].node), s->ring_dof[b], k);
+    }
+    memcpy(s->x_static, s->f_g, (size_t)n * sizeof *res);
+    if (LAPACKE_dgesv(LAPACK_ROW_MAJOR, n, 1, J, n, ipiv, s->x_static, 1) != 0) {
+        st = rotor_fail(err, ROTOR_ESINGULAR, "static_equilibrium",
+                        "the rotor is not supported: the stiffness matrix is singular");
+        goto done;
+    }
+    double tol = 1e-9 * fmax(s->weight, 1e-3);
+    double *x = s->x_static;
+    static_residual(s, x, res, NULL);
+    double rn = max_abs(res, n);
+    int it = 0;
+    while (rn > tol) {
+        if (++it > 100) {
+            st = rotor_fail(err, ROTOR_ENOCONV, "static_equilibrium",
+                            "Newton stopped after 100 iterations at residual %.3g N (tolerance %.3g N)",
+                            rn, tol);
+            goto done;
+        }
+        static_residual(s, x, res, J);
+        for (int i = 0; i < n; i++)
+            dx[i] = -res[i];
+        if (LAPACKE_dgesv(LAPACK_ROW_MAJOR, n, 1, J, n, ipiv, dx, 1) != 0) {
+            st = rotor_fail(err, ROTOR_ESINGULAR, "static_equilibrium",
+                            "singular tangent stiffness at iteration %d", it);
+            goto done;
+        }
+        double lambda = 1, rnt = 0;
+        for (int ls = 0; ls < 40; ls++) {
+            for (int i = 0; i < n; i++)
+                xt[i] = x[i] + lambda * dx[i];
+            static_residual(s, xt, rt, NULL);
+            rnt = max_abs(rt, n);
+            if (rnt < rn || rnt <= tol)
+                break;
+            lambda *= 0.5;
+        }
+        memcpy(x, xt, (size_t)n * sizeof *x);
+        rn = rnt;
+    }
+    for (int b = 0; b < s->model.n_bearings; b++) {
+        const rotor_bearing *br = &s->model.bearings[b];
+        if (br->type != ROTOR_BEARING_BALL)
+            continue;
+        int a = node_dof(br->node), r = s->ring_dof[b];
+        double F[2];
+        bearing_force(br, x[a] - x[r], x[a + 1] - x[r + 1], 1, 0, F, s->tangent[b]);
+    }
+    for (int d = 0; d < s->model.n_disks; d++) {
+        int a = node_dof(s->model.disks[d].node);
+        s->rest[d][0] = x[a];
+        s->rest[d][1] = x[a + 1];
+    }
+done:
+    free(J);
+    free(res);
+    free(dx);
+    free(xt);
+    free(rt);
+    free(ipiv);
+    return st;
+}
+
+/* MODEL.md s3: bearings isotropised (k_iso = trace/2 in x and y), solve
+ * K phi = w^2 M phi for the full system, x/y twins counted once. */
+static rotor_status modal(rotor_system *s, rotor_error *err)
+{
+    int n = s->n;
+    rotor_status st = ROTOR_OK;
+    double *K = dense_alloc(n, n), *M = dense_alloc(n, n), *w = dense_alloc(n, 1);
+    if (!K || !M || !w) {
+        st = rotor_fail(err, ROTOR_ENOMEM, "modal", "out of memory");
+        goto done;
+    }
+    memcpy(K, s->K, (size_t)n * n * sizeof *K);
+    memcpy(M, s->M, (size_t)n * n * sizeof *M);
+    for (int b = 0; b < s->model.n_bearings; b++) {
+        const rotor_bearing *br = &s->model.bearings[b];
+        int a = node_dof(br->node);
+        if (br->type == ROTOR_BEARING_BALL) {
+            double t = 0.5 * (s->tangent[b][0] + s->tangent[b][3]);
+            double k[4] = {t, 0, 0, t};
+            add_pair(K, n, a, s->ring_dof[b], k);
+        } else {
+            double t = 0.5 * (br->kxx + br->kyy);
+            double k[4] = {t - br->kxx, -br->kxy, -br->kyx, t - br->kyy};
+            add_pair(K, n, a, -1, k);
+        }
+    }
+    if (LAPACKE_dsygv(LAPACK_ROW_MAJOR, 1, 'N', 'U', n, K, n, M, n, w) != 0) {
+        st = rotor_fail(err, ROTOR_ESINGULAR, "modal", "generalised eigenproblem failed");
+        goto done;
+    }
+    s->n_freq = 0;
+    for (int i = 0; i < n; i++) {
+        double f = sqrt(fmax(w[i], 0));
+        if (f < 1e-3)
+            continue;   /* rigid-body motion */
+        if (s->n_freq > 0 && fabs(f - s->freq[s->n_freq - 1]) <= 1e-6 * f)
+            continue;   /* x/y twin */
+        s->freq[s->n_freq++] = f;
+    }
+    if (s->model.damping == ROTOR_DAMPING_ALPHA_BETA) {
+        s->alpha = s->model.alpha;
+        s->beta = s->model.beta;
+    } else if (s->model.zeta1 == 0 && s->model.zeta2 == 0) {
+        s->alpha = s->beta = 0;
+    } else if (s->n_freq < 2) {
+        st = rotor_fail(err, ROTOR_EINVAL, "modal",
+                        "Rayleigh damping from zeta1, zeta2 needs two natural frequencies; the model has %d",
+                        s->n_freq);
+        goto done;
+    } else {
+        /* zeta_i = alpha/(2 w_i) + beta w_i / 2 (the paper's alpha is misprinted) */
+        double w1 = s->freq[0], w2 = s->freq[1], z1 = s->model.zeta1, z2 = s->model.zeta2;
+        s->alpha = 2 * w1 * w2 * (z1 * w2 - z2 * w1) / (w2 * w2 - w1 * w1);
+        s->beta = 2 * (z2 * w2 - z1 * w1) / (w2 * w2 - w1 * w1);
+    }
+done:
+    free(K);
+    free(M);
+    free(w);
+    return st;
+}
+
+/* C = alpha M + beta K over the shaft DOF, with M, K of the shaft and disks
+ * only (eq. 19); the bearing and ring dampers were added by assemble(). */
+static void rayleigh(rotor_system *s)
+{
+    int n = s->n, ns = s->n_shaft;
+    double *Ms = s->M, *Ks = s->K;   /* shaft block: linear bearings are added below */
+    for (int i = 0; i < ns; i++)
+        for (int j = 0; j < ns; j++)
+            s->C[i * n + j] += s->alpha * Ms[i * n + j] + s->beta * Ks[i * n + j];
+    /* K's shaft block holds linear bearing springs too: take them out of
+     * the beta K term */
+    for (int b = 0; b < s->model.n_bearings; b++) {
+        const rotor_bearing *br = &s->model.bearings[b];
+        if (br->type != ROTOR_BEARING_LINEAR)
+            continue;
+        int a = node_dof(br->node);
+        double k[4] = {-s->beta * br->kxx, -s->beta * br->kxy, -s->beta * br->kyx,
+                       -s->beta * br->kyy};
+        add_pair(s->C, n, a, -1, k);
+    }
+}
+
+rotor_status rotor_system_create(const rotor_model *m, rotor_system **out, rotor_error *err)
+{
+    *out = NULL;
+    rotor_status st = rotor_model_check(m, err);
+    if (st != ROTOR_OK)
+        return st;
+    rotor_system *s = calloc(1, sizeof *s);
+    if (!s)
+        return rotor_fail(err, ROTOR_ENOMEM, "rotor_system_create", "out of memory");
+    s->model = *m;
+    s->nodes = m->n_elements + 1;
+    s->n_shaft = 4 * s->nodes;
+    int n = s->n_shaft;
+    for (int b = 0; b < m->n_bearings; b++) {
+        s->ring_dof[b] = -1;
+        if (m->bearings[b].type == ROTOR_BEARING_BALL) {
+            s->ring_dof[b] = n;
+            n += 2;
+        }
+    }
+    s->n = n;
+    s->z = dense_alloc(s->nodes, 1);
+    s->M = dense_alloc(n, n);
+    s->K = dense_alloc(n, n);
+    s->C = dense_alloc(n, n);
+    s->G = dense_alloc(n, n);
+    s->f_g = dense_alloc(n, 1);
+    s->x_static = dense_alloc(n, 1);
+    s->freq = dense_alloc(n, 1);
+    if (!s->z || !s->M || !s->K || !s->C || !s->G || !s->f_g || !s->x_static || !s->freq) {
+        st = rotor_fail(err, ROTOR_ENOMEM, "rotor_system_create", "out of memory");
+        goto fail;
+    }
+    if ((st = assemble(s, err)) != ROTOR_OK || (st = static_equilibrium(s, err)) != ROTOR_OK ||
+        (st = modal(s, err)) != ROTOR_OK)
+        goto fail;
+    rayleigh(s);
+    *out = s;
+    return ROTOR_OK;
+fail:
+    rotor_system_free(s);
+    return st;
+}
+
+void rotor_system_free(rotor_system *s)
+{
+    if (!s)
+        return;
+    free(s->z);
+    free(s->M);
+    free(s->K);
+    free(s->C);
+    free(s->G);
+    free(s->f_g);
+    free(s->x_static);
+    free(s->freq);
+    free(s);
+}
+
+int rotor_system_dof(const rotor_system *s) { return s->n; }
+int rotor_system_nodes(const rotor_system *s) { return s->nodes; }
+const rotor_model *rotor_system_model(const rotor_system *s) { return &s->model; }
+int rotor_system_natural_frequencies(const rotor_system *s, const double **f)
+{
+    *f = s->freq;
+    return s->n_freq;
+}
+void rotor_system_rayleigh(const rotor_system *s, double *alpha, double *beta)
+{
+    *alpha = s->alpha;
+    *beta = s->beta;
+}
+const double *rotor_system_static(const rotor_system *s) { return s->x_static; }
+int rotor_dof_node(const rotor_system *s, int node)
+{
+    return node >= 1 && node <= s->nodes ? node_dof(node) : -1;
+}
+int rotor_dof_ring(const rotor_system *s, int b)
+{
+    return b >= 0 && b < s->model.n_bearings ? s->ring_dof[b] : -1;
+}
+void rotor_system_bearing_tangent(const rotor_system *s, int b, double k[4])
+{
+    const rotor_bearing *br = &s->model.bearings[b];
+    if (br->type == ROTOR_BEARING_BALL) {
+        memcpy(k, s->tangent[b], 4 * sizeof *k);
+    } else {
+        k[0] = br->kxx; k[1] = br->kxy; k[2] = br->kyx; k[3] = br->kyy;
+    }
+}
+void rotor_system_disk_rest(const rotor_system *s, int d, double *x, double *y)
+{
+    *x = s->rest[d][0];
+    *y = s->rest[d][1];
+}
+
+void rotor_run_defaults(const rotor_system *sys, double speed, rotor_run *run)
+{
+    memset(run, 0, sizeof *run);
+    run->speed = speed;
+    run->maneuver.attitude = ROTOR_ATTITUDE_NONE;
+    run->maneuver.v = 200;
+    run->maneuver.sense = 1;
+    rotor_solver_defaults(&run->solver);
+    run->unbalance = 1;
+    run->n_out = 1;
+    run->out_dof[0] = sys->model.n_disks > 0 ? node_dof(sys->model.disks[0].node) : 0;
+}
+
+/* (K - W^2 M + i W (C + W G)) X = F with the unbalance F of eq. (28) as
+ * phasors: f_x = Re(m e W^2 e^{i phi} e^{iWt}), f_y = Re(-i m e W^2 ...). */
+rotor_status rotor_unbalance_response(const rotor_system *sys, double W, double *X_re,
+                                      double *X_im, rotor_error *err)
+{
+    int n = sys->n;
+    rotor_status st = ROTOR_OK;
+    double *K = dense_alloc(n, n), *D = dense_alloc(n, n);
+    lapack_complex_double *A = malloc((size_t)n * n * sizeof *A), *F = calloc((size_t)n, sizeof *F);
+    lapack_int *ipiv = malloc((size_t)n * sizeof *ipiv);
+    if (!K || !D || !A || !F || !ipiv) {
+        st = rotor_fail(err, ROTOR_ENOMEM, "rotor_unbalance_response", "out of memory");
+        goto done;
+    }
+    system_linearised(sys, NULL, W, K, D);
+    for (int i = 0; i < n * n; i++)
+        A[i] = (K[i] - W * W * sys->M[i]) + I * (W * D[i]);
+    for (int d = 0; d < sys->model.n_disks; d++) {
+        const rotor_disk *k = &sys->model.disks[d];
+        int a = node_dof(k->node);
+        double complex u = k->m * k->e * W * W * cexp(I * k->phase);
+        F[a] += u;
+        F[a + 1] += -I * u;
+    }
+    if (LAPACKE_zgesv(LAPACK_ROW_MAJOR, n, 1, A, n, ipiv, F, 1) != 0) {
+        st = rotor_fail(err, ROTOR_ESINGULAR, "rotor_unbalance_response",
+                        "dynamic stiffness singular at %g rad/s", W);
+        goto done;
+    }
+    for (int i = 0; i < n; i++) {
+        X_re[i] = creal(F[i]);
+        X_im[i] = cimag(F[i]);
+    }
+done:
+    free(K);
+    free(D);
+    free(A);
+    free(F);
+    free(ipiv);
+    return st;
+}
