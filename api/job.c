@@ -1,0 +1,227 @@
+/* api/job.c - the job lifecycle: request text -> validated job -> tasks.
+ *
+ * A response is one task (system, time run, spectra).  A sweep is one task
+ * per value, run by core's rotor_sweep; each task writes only its own
+ * result slot, so distinct tasks may run on distinct threads.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "api/internal.h"
+
+static const char *const ANALYSIS_NAMES[] = {"response", "bifurcation", "waterfall", "campbell"};
+
+static char *parse_problem(const json_error_t *jerr)
+{
+    api_errors e;
+    char *text = NULL;
+    if (api_errors_init(&e) != 0)
+        return NULL;
+    api_errors_add(&e, "", "line %d column %d: %s", jerr->line, jerr->column, jerr->text);
+    text = api_problem_invalid("the request is not valid JSON", &e);
+    api_errors_release(&e);
+    return text;
+}
+
+api_status api_job_create(const char *text, size_t len, api_job **job, char **problem)
+{
+    api_status st = API_ENOMEM;
+    api_errors e = {NULL, 0};
+    json_t *doc = NULL, *norm = NULL;
+    api_job *j = NULL;
+    json_error_t jerr;
+    *job = NULL;
+    *problem = NULL;
+
+    doc = json_loadb(text, len, JSON_REJECT_DUPLICATES, &jerr);
+    if (!doc) {
+        *problem = parse_problem(&jerr);
+        return *problem ? API_EINVALID : API_ENOMEM;
+    }
+    if (api_errors_init(&e) != 0)
+        goto fail;
+    j = calloc(1, sizeof *j);
+    if (!j)
+        goto fail;
+    norm = api_request_normalise(doc, &j->req, &e);
+    if (!norm) {
+        if (e.oom)
+            goto fail;
+        *problem = api_problem_invalid("the request has invalid fields", &e);
+        st = *problem ? API_EINVALID : API_ENOMEM;
+        goto fail;
+    }
+    j->canonical = json_dumps(norm, JSON_SORT_KEYS | JSON_COMPACT | JSON_REAL_PRECISION(17));
+    if (!j->canonical || api_sha256_hex(j->canonical, strlen(j->canonical), j->hash) != 0)
+        goto fail;
+    if (j->req.analysis != ROTOR_ANALYSIS_RESPONSE) {
+        rotor_sweep_config cfg = {
+            .analysis = j->req.analysis,
+            .continuation = j->req.continuation,
+            .dof = j->req.dof,
+            .max_order = j->req.max_order,
+            .max_modes = API_CAMPBELL_MODES,
+        };
+        rotor_error err;
+        memset(&err, 0, sizeof err);
+        /* ctx = the job's own param: it lives as long as the sweep */
+        rotor_status rs = rotor_sweep_create(&cfg, &j->req.base, j->req.values, j->req.n_values,
+                                             api_param_apply, &j->req.param, &j->sweep, &err);
+        if (rs == ROTOR_ENOMEM)
+            goto fail;
+        if (rs != ROTOR_OK) {
+            api_errors_add(&e, "/sweep", "%s", err.msg);
+            *problem = api_problem_invalid("the sweep cannot be set up", &e);
+            st = *problem ? API_EINVALID : API_ENOMEM;
+            goto fail;
+        }
+    }
+    json_decref(norm);
+    json_decref(doc);
+    api_errors_release(&e);
+    *job = j;
+    return API_OK;
+fail:
+    json_decref(norm);
+    json_decref(doc);
+    api_errors_release(&e);
+    api_job_free(j);
+    return st;
+}
+
+void api_job_free(api_job *job)
+{
+    if (!job)
+        return;
+    rotor_sweep_free(job->sweep);
+    for (int k = 0; k < job->n_spec; k++) {
+        rotor_spectrum_free(&job->spec_x[k]);
+        rotor_spectrum_free(&job->spec_y[k]);
+    }
+    rotor_response_free(&job->resp);
+    rotor_system_free(job->sys);
+    api_request_release(&job->req);
+    free(job->canonical);
+    free(job);
+}
+
+const char *api_job_canonical(const api_job *job)
+{
+    return job->canonical;
+}
+
+const char *api_job_hash(const api_job *job)
+{
+    return job->hash;
+}
+
+const char *api_job_analysis(const api_job *job)
+{
+    return ANALYSIS_NAMES[job->req.analysis];
+}
+
+int api_job_task_count(const api_job *job)
+{
+    return job->sweep ? rotor_sweep_task_count(job->sweep) : 1;
+}
+
+int api_job_is_sequential(const api_job *job)
+{
+    return job->sweep ? rotor_sweep_is_sequential(job->sweep) : 0;
+}
+
+typedef struct progress_ctx {
+    api_progress_fn fn;
+    void *ctx;
+    int task;
+} progress_ctx;
+
+static void on_progress(void *ctx, double fraction)
+{
+    const progress_ctx *p = ctx;
+    p->fn(p->ctx, p->task, fraction);
+}
+
+static api_status status_of(rotor_status s)
+{
+    switch (s) {
+    case ROTOR_OK: return API_OK;
+    case ROTOR_ECANCELLED: return API_ECANCELLED;
+    case ROTOR_ENOMEM: return API_ENOMEM;
+    default: return API_EFAILED;
+    }
+}
+
+static api_status run_response(api_job *job, const volatile int *cancel, api_progress_fn progress,
+                               void *ctx)
+{
+    progress_ctx pc = {progress, ctx, 0};
+    rotor_run run = job->req.base.run;
+    rotor_status st;
+    /* a task run again (after a cancel, say) starts from nothing */
+    for (int k = 0; k < job->n_spec; k++) {
+        rotor_spectrum_free(&job->spec_x[k]);
+        rotor_spectrum_free(&job->spec_y[k]);
+    }
+    memset(job->spec_x, 0, sizeof job->spec_x);
+    memset(job->spec_y, 0, sizeof job->spec_y);
+    job->n_spec = 0;
+    rotor_response_free(&job->resp);
+    memset(&job->resp, 0, sizeof job->resp);
+    rotor_system_free(job->sys);
+    job->sys = NULL;
+    memset(&job->err, 0, sizeof job->err);
+    job->done = 0;
+    st = rotor_system_create(&job->req.base.model, &job->sys, &job->err);
+    if (st != ROTOR_OK)
+        goto out;
+    /* core's own DOF map is authoritative once a system exists */
+    for (int k = 0; k < job->req.n_out; k++) {
+        api_node_ref r = job->req.out_ref[k];
+        run.out_dof[k] = r.ring ? rotor_dof_ring(job->sys, r.index)
+                                : rotor_dof_node(job->sys, r.index);
+    }
+    st = rotor_response_run(job->sys, &run, NULL, &job->resp, cancel,
+                            progress ? on_progress : NULL, &pc, &job->err);
+    if (st != ROTOR_OK)
+        goto out;
+    for (int k = 0; k < job->resp.n_out && st == ROTOR_OK; k++) {
+        st = rotor_spectrum_compute(job->resp.x[k], job->resp.n_samples, job->resp.dt, run.speed,
+                                    &job->spec_x[k], &job->err);
+        job->n_spec = k + 1;   /* spec_x[k] may hold memory even on failure */
+        if (st == ROTOR_OK)
+            st = rotor_spectrum_compute(job->resp.y[k], job->resp.n_samples, job->resp.dt,
+                                        run.speed, &job->spec_y[k], &job->err);
+    }
+out:
+    job->status = st;
+    job->done = st != ROTOR_ECANCELLED;
+    if (st != ROTOR_OK && job->err.code == ROTOR_OK)
+        job->err.code = st;
+    return status_of(st);
+}
+
+api_status api_job_run_task(api_job *job, int i, const volatile int *cancel,
+                            api_progress_fn progress, void *ctx)
+{
+    if (i < 0 || i >= api_job_task_count(job))
+        return API_EFAILED;
+    if (!job->sweep)
+        return run_response(job, cancel, progress, ctx);
+    rotor_error err;
+    memset(&err, 0, sizeof err);
+    if (progress)
+        progress(ctx, i, 0.0);
+    rotor_status st = rotor_sweep_run_task(job->sweep, i, cancel, &err);
+    if (progress && st == ROTOR_OK)
+        progress(ctx, i, 1.0);
+    return status_of(st);
+}
+
+api_status api_job_result(api_job *job, double wall_s, char **result, char **problem)
+{
+    *result = NULL;
+    *problem = NULL;
+    return api_result_build(job, wall_s, result, problem);
+}

@@ -1,0 +1,823 @@
+/* api/request.c - validation and normalisation of a request document.
+ *
+ * One pass collects every bad field (with its JSON pointer) and fills the
+ * core structs; the normalised request is then written from those structs,
+ * not copied from the input, so that two requests meaning the same run give
+ * the same canonical text and hash whatever they stated or left out.
+ * Checks that depend on the model (rub keys, node names, model sweep paths)
+ * are skipped while the model itself has errors, so that one mistake is
+ * reported once.
+ */
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "api/internal.h"
+
+static const char *const TOP_KEYS[] = {"analysis", "speed", "attitude", "G",      "rub",   "maneuver",
+                                       "preset",   "model", "solver",   "output", "sweep", NULL};
+/* in the order of rotor_analysis and rotor_attitude */
+static const char *const ANALYSES[] = {"response", "bifurcation", "waterfall", "campbell", NULL};
+static const char *const ATTITUDES[] = {"none", "pitch", "yaw", "roll", "custom", NULL};
+static const char *const MANEUVER_KEYS[] = {"v", "sense", "custom", NULL};
+static const char *const CUSTOM_KEYS[] = {"omega", "alpha", "accel", NULL};
+static const char *const SOLVER_KEYS[] = {"steps_per_rev", "transient_revs", "record_revs",
+                                          "beta", "gamma", "tol", "max_iter", "bound", NULL};
+static const char *const OUTPUT_KEYS[] = {"nodes", "max_points", "spectrum_max_order", NULL};
+static const char *const SWEEP_KEYS[] = {"param", "from", "to", "step", "values",
+                                         "continuation", "dof", NULL};
+static const char *const PRESETS[] = {"paper", NULL};
+
+#define R_ANY {-INFINITY, INFINITY, 0, 0}
+#define R_NONNEG {0.0, INFINITY, 0, 0}
+#define R_POS {0.0, INFINITY, 1, 0}
+
+static const api_range SPEED_RANGE = {0.0, 20000.0, 1, 0};
+static const api_range CAMPBELL_SPEED_RANGE = {0.0, 20000.0, 0, 0};
+static const api_range G_RANGE = {0.0, 50.0, 0, 0};
+
+/* ---- node names ------------------------------------------------------- */
+
+static int all_digits(const char *s)
+{
+    size_t n = strlen(s);
+    return n > 0 && n <= 6 && strspn(s, "0123456789") == n;
+}
+
+int api_dof_of(const rotor_model *m, api_node_ref ref)
+{
+    if (!ref.ring)
+        return 4 * (ref.index - 1);
+    int rings = 0;
+    for (int b = 0; b < ref.index; b++)
+        rings += m->bearings[b].type == ROTOR_BEARING_BALL;
+    return 4 * (m->n_elements + 1) + 2 * rings;
+}
+
+/* disk name, bearing name, "<bearing>.ring", "ringN" (= "bearingN.ring"),
+ * "nodeN".  0 on success. */
+static int resolve_node(const rotor_model *m, const char *name, api_node_ref *ref)
+{
+    char bname[API_NAME_LEN];
+    const char *bearing = NULL;
+    size_t n = strlen(name);
+    int i = api_model_disk(m, name);
+    if (i >= 0) {
+        *ref = (api_node_ref){0, m->disks[i].node};
+        return 0;
+    }
+    i = api_model_bearing(m, name);
+    if (i >= 0) {
+        *ref = (api_node_ref){0, m->bearings[i].node};
+        return 0;
+    }
+    if (n > 5 && n < sizeof bname && strcmp(name + n - 5, ".ring") == 0) {
+        memcpy(bname, name, n - 5);
+        bname[n - 5] = '\0';
+        bearing = bname;
+    } else if (strncmp(name, "ring", 4) == 0 && all_digits(name + 4)) {
+        snprintf(bname, sizeof bname, "bearing%s", name + 4);
+        bearing = bname;
+    }
+    if (bearing) {
+        i = api_model_bearing(m, bearing);
+        if (i < 0 || m->bearings[i].type != ROTOR_BEARING_BALL)
+            return -1;
+        *ref = (api_node_ref){1, i};
+        return 0;
+    }
+    if (strncmp(name, "node", 4) == 0 && all_digits(name + 4)) {
+        long k = strtol(name + 4, NULL, 10);
+        if (k >= 1 && k <= m->n_elements + 1) {
+            *ref = (api_node_ref){0, (int)k};
+            return 0;
+        }
+    }
+    return -1;
+}
+
+/* The default output node: disk1, else the first disk, else node1 (as
+ * core's rotor_run_defaults). */
+static const char *default_node(const rotor_model *m)
+{
+    if (api_model_disk(m, "disk1") >= 0)
+        return "disk1";
+    return m->n_disks > 0 ? m->disks[0].name : "node1";
+}
+
+/* ---- sweep parameters ----------------------------------------------------- */
+
+typedef struct api_field {
+    const char *path;
+    size_t offset;
+    api_range range;
+} api_field;
+
+static const api_field DISK_FIELDS[] = {
+    {"m", offsetof(rotor_disk, m), R_NONNEG},
+    {"Id", offsetof(rotor_disk, Id), R_NONNEG},
+    {"Ip", offsetof(rotor_disk, Ip), R_NONNEG},
+    {"e", offsetof(rotor_disk, e), R_NONNEG},
+    {"phase", offsetof(rotor_disk, phase), R_ANY},
+    {"rub.delta", offsetof(rotor_disk, rub_delta), R_NONNEG},
+    {"rub.k_o", offsetof(rotor_disk, rub_k_o), R_NONNEG},
+    {"rub.mu", offsetof(rotor_disk, rub_mu), R_NONNEG},
+    {"rub.stator.x", offsetof(rotor_disk, stator_x), R_ANY},
+    {"rub.stator.y", offsetof(rotor_disk, stator_y), R_ANY},
+    {NULL, 0, R_ANY}};
+static const api_field BALL_FIELDS[] = {
+    {"Kb", offsetof(rotor_bearing, Kb), R_POS},
+    {"delta0", offsetof(rotor_bearing, delta0), {-1e-4, INFINITY, 0, 0}},
+    {"r_i", offsetof(rotor_bearing, r_i), R_POS},
+    {"R_o", offsetof(rotor_bearing, R_o), R_POS},
+    {"ring.m", offsetof(rotor_bearing, ring_m), R_POS},
+    {"ring.k", offsetof(rotor_bearing, ring_k), R_NONNEG},
+    {"ring.c", offsetof(rotor_bearing, ring_c), R_NONNEG},
+    {NULL, 0, R_ANY}};
+static const api_field LINEAR_FIELDS[] = {
+    {"kxx", offsetof(rotor_bearing, kxx), R_NONNEG}, {"kyy", offsetof(rotor_bearing, kyy), R_NONNEG},
+    {"cxx", offsetof(rotor_bearing, cxx), R_NONNEG}, {"cyy", offsetof(rotor_bearing, cyy), R_NONNEG},
+    {"kxy", offsetof(rotor_bearing, kxy), R_ANY},    {"kyx", offsetof(rotor_bearing, kyx), R_ANY},
+    {"cxy", offsetof(rotor_bearing, cxy), R_ANY},    {"cyx", offsetof(rotor_bearing, cyx), R_ANY},
+    {NULL, 0, R_ANY}};
+static const api_field ELEMENT_FIELDS[] = {{"L", offsetof(rotor_element, L), R_POS},
+                                           {"R", offsetof(rotor_element, R), R_POS},
+                                           {"r", offsetof(rotor_element, r), R_NONNEG},
+                                           {NULL, 0, R_ANY}};
+static const api_field MODEL_FIELDS[] = {
+    {"shaft.E", offsetof(rotor_model, E), R_POS},
+    {"shaft.rho", offsetof(rotor_model, rho), R_POS},
+    {"damping.zeta1", offsetof(rotor_model, zeta1), {0.0, 1.0, 0, 1}},
+    {"damping.zeta2", offsetof(rotor_model, zeta2), {0.0, 1.0, 0, 1}},
+    {"damping.alpha", offsetof(rotor_model, alpha), R_NONNEG},
+    {"damping.beta", offsetof(rotor_model, beta), R_NONNEG},
+    {"g", offsetof(rotor_model, g), R_NONNEG},
+    {NULL, 0, R_ANY}};
+
+static const api_field *find_field(const api_field *t, const char *path)
+{
+    for (; t->path; t++)
+        if (strcmp(t->path, path) == 0)
+            return t;
+    return NULL;
+}
+
+/* Walks a dotted path ("disks.disk1.rub.k_o", "shaft.elements.0.L") in the
+ * normalised model document; the number there, or NULL. */
+static const json_t *model_path_number(const json_t *mj, const char *path)
+{
+    char buf[API_NAME_LEN * 2];
+    snprintf(buf, sizeof buf, "%s", path);
+    const json_t *at = mj;
+    for (char *save = NULL, *tok = strtok_r(buf, ".", &save); tok && at;
+         tok = strtok_r(NULL, ".", &save)) {
+        if (json_is_array(at))
+            at = all_digits(tok) ? json_array_get(at, strtoul(tok, NULL, 10)) : NULL;
+        else
+            at = json_object_get(at, tok);
+    }
+    return json_is_number(at) ? at : NULL;
+}
+
+/* Resolves a sweep parameter name to a setter; NULL or the reason it is not
+ * one (for "/sweep/param"). */
+static const char *resolve_param(const char *name, const rotor_model *m, const json_t *mj,
+                                 rotor_analysis analysis, api_param *p)
+{
+    const api_field *f;
+    memset(p, 0, sizeof *p);
+    p->kind = API_PARAM_MODEL;
+    p->index = -1;
+    if (strcmp(name, "speed") == 0) {
+        p->kind = API_PARAM_SPEED;
+        p->range = analysis == ROTOR_ANALYSIS_CAMPBELL ? CAMPBELL_SPEED_RANGE : SPEED_RANGE;
+        return NULL;
+    }
+    if (analysis == ROTOR_ANALYSIS_CAMPBELL)
+        return "must be speed for campbell";
+    if (strcmp(name, "G") == 0) {
+        p->kind = API_PARAM_G;
+        p->range = G_RANGE;
+        return NULL;
+    }
+    if (strcmp(name, "maneuver.v") == 0) {
+        p->kind = API_PARAM_V;
+        p->range = API_POS;
+        return NULL;
+    }
+    /* shorthands: every disk / every bearing of the type */
+    if ((f = find_field(DISK_FIELDS, name)) && strncmp(name, "rub.stator", 10) != 0) {
+        if (m->n_disks == 0)
+            return "the model has no disks";
+        p->target = API_TARGET_DISK;
+        p->offset = f->offset;
+        p->range = f->range;
+        return NULL;
+    }
+    int ball = find_field(BALL_FIELDS, name) != NULL;
+    if (ball || find_field(LINEAR_FIELDS, name)) {
+        rotor_bearing_type type = ball ? ROTOR_BEARING_BALL : ROTOR_BEARING_LINEAR;
+        int n = 0;
+        for (int b = 0; b < m->n_bearings; b++)
+            n += m->bearings[b].type == type;
+        if (n == 0)
+            return ball ? "the model has no ball bearings" : "the model has no linear bearings";
+        f = find_field(ball ? BALL_FIELDS : LINEAR_FIELDS, name);
+        p->target = API_TARGET_BEARING;
+        p->bearing_type = type;
+        p->offset = f->offset;
+        p->range = f->range;
+        return NULL;
+    }
+    /* full paths into the model */
+    if (!model_path_number(mj, name))
+        return "not speed, G, maneuver.v, a shorthand, or a number in the model";
+    char head[API_NAME_LEN * 2];
+    snprintf(head, sizeof head, "%s", name);
+    char *dot1 = strchr(head, '.');
+    char *dot2 = dot1 ? strchr(dot1 + 1, '.') : NULL;
+    if ((f = find_field(MODEL_FIELDS, name))) {
+        p->target = API_TARGET_MODEL;
+    } else if (dot2 && strncmp(head, "disks.", 6) == 0) {
+        *dot2 = '\0';
+        p->target = API_TARGET_DISK;
+        p->index = api_model_disk(m, dot1 + 1);
+        f = find_field(DISK_FIELDS, dot2 + 1);
+    } else if (dot2 && strncmp(head, "bearings.", 9) == 0) {
+        *dot2 = '\0';
+        p->target = API_TARGET_BEARING;
+        p->index = api_model_bearing(m, dot1 + 1);
+        if (p->index >= 0)
+            f = find_field(m->bearings[p->index].type == ROTOR_BEARING_BALL ? BALL_FIELDS
+                                                                             : LINEAR_FIELDS,
+                           dot2 + 1);
+    } else if (dot2 && strncmp(head, "shaft.elements.", 15) == 0) {
+        char *dot3 = strchr(dot2 + 1, '.');
+        if (dot3) {
+            *dot3 = '\0';
+            p->target = API_TARGET_ELEMENT;
+            p->index = (int)strtol(dot2 + 1, NULL, 10);
+            f = find_field(ELEMENT_FIELDS, dot3 + 1);
+        }
+    }
+    if (!f || p->index < -1)
+        return "not a parameter that can be swept (a real number of the model)";
+    p->offset = f->offset;
+    p->range = f->range;
+    return NULL;
+}
+
+rotor_status api_param_apply(void *ctx, double v, rotor_point *p, rotor_error *err)
+{
+    const api_param *a = ctx;
+    (void)err;   /* values were range-checked when the job was created */
+    switch (a->kind) {
+    case API_PARAM_SPEED: p->run.speed = v; return ROTOR_OK;
+    case API_PARAM_G: p->run.maneuver.G = v; return ROTOR_OK;
+    case API_PARAM_V: p->run.maneuver.v = v; return ROTOR_OK;
+    case API_PARAM_MODEL: break;
+    }
+    rotor_model *m = &p->model;
+    switch (a->target) {
+    case API_TARGET_MODEL: *(double *)((char *)m + a->offset) = v; break;
+    case API_TARGET_DISK:
+        for (int d = 0; d < m->n_disks; d++)
+            if (a->index < 0 || a->index == d)
+                *(double *)((char *)&m->disks[d] + a->offset) = v;
+        break;
+    case API_TARGET_BEARING:
+        for (int b = 0; b < m->n_bearings; b++)
+            if (a->index == b || (a->index < 0 && (int)m->bearings[b].type == a->bearing_type))
+                *(double *)((char *)&m->bearings[b] + a->offset) = v;
+        break;
+    case API_TARGET_ELEMENT:
+        for (int i = 0; i < m->n_elements; i++)
+            if (a->index < 0 || a->index == i)
+                *(double *)((char *)&m->elements[i] + a->offset) = v;
+        break;
+    }
+    return ROTOR_OK;
+}
+
+/* ---- the request ----------------------------------------------------------- */
+
+/* An array of 3 finite numbers, zeros when absent. */
+static void get_vec3(const json_t *obj, const char *key, const char *base, double out[3],
+                     api_errors *e)
+{
+    char ptr[API_PTR_LEN];
+    const json_t *v = json_object_get(obj, key);
+    out[0] = out[1] = out[2] = 0;
+    if (!v)
+        return;
+    api_ptr_key(ptr, base, key);
+    if (!json_is_array(v) || json_array_size(v) != 3) {
+        api_errors_add(e, ptr, "must be an array of 3 numbers");
+        return;
+    }
+    for (size_t i = 0; i < 3; i++) {
+        const json_t *x = json_array_get(v, i);
+        if (!json_is_number(x)) {
+            char ip[API_PTR_LEN];
+            api_ptr_index(ip, ptr, i);
+            api_errors_add(e, ip, "must be a finite number");
+            continue;
+        }
+        out[i] = json_number_value(x);
+    }
+}
+
+static void parse_maneuver(const json_t *doc, rotor_maneuver *mv, api_errors *e)
+{
+    const json_t *mj = api_get_object(doc, "maneuver", "", e);
+    api_check_members(mj, "/maneuver", MANEUVER_KEYS, e);
+    api_get_real(mj, "v", "/maneuver", 0, 200.0, API_POS, &mv->v, e);
+    api_get_int(mj, "sense", "/maneuver", 0, 1, -1, 1, &mv->sense, e);
+    if (mv->sense == 0) {
+        api_errors_add(e, "/maneuver/sense", "must be 1 or -1");
+        mv->sense = 1;
+    }
+    const json_t *cj = api_get_object(mj, "custom", "/maneuver", e);
+    api_check_members(cj, "/maneuver/custom", CUSTOM_KEYS, e);
+    get_vec3(cj, "omega", "/maneuver/custom", mv->omega, e);
+    get_vec3(cj, "alpha", "/maneuver/custom", mv->alpha, e);
+    get_vec3(cj, "accel", "/maneuver/custom", mv->accel, e);
+}
+
+static void parse_solver(const json_t *doc, rotor_solver *s, api_errors *e)
+{
+    static const api_range beta_r = {0.0, 0.5, 1, 0}, gamma_r = {0.5, 1.0, 0, 0},
+                           tol_r = {1e-15, 1e-3, 0, 0}, bound_r = {0.0, 1.0, 1, 0};
+    const json_t *sj = api_get_object(doc, "solver", "", e);
+    api_check_members(sj, "/solver", SOLVER_KEYS, e);
+    api_get_int(sj, "steps_per_rev", "/solver", 0, 256, 16, 4096, &s->steps_per_rev, e);
+    api_get_int(sj, "transient_revs", "/solver", 0, 300, 0, 100000, &s->transient_revs, e);
+    api_get_int(sj, "record_revs", "/solver", 0, 128, 8, 4096, &s->record_revs, e);
+    api_get_real(sj, "beta", "/solver", 0, 0.25, beta_r, &s->beta, e);
+    api_get_real(sj, "gamma", "/solver", 0, 0.5, gamma_r, &s->gamma, e);
+    api_get_real(sj, "tol", "/solver", 0, 1e-10, tol_r, &s->tol, e);
+    api_get_int(sj, "max_iter", "/solver", 0, 50, 1, 1000, &s->max_iter, e);
+    api_get_real(sj, "bound", "/solver", 0, 1e-2, bound_r, &s->bound, e);
+}
+
+static void parse_rub_flags(const json_t *doc, rotor_model *m, int model_ok, api_errors *e)
+{
+    const json_t *rj = api_get_object(doc, "rub", "", e);
+    size_t n;
+    const char **keys = api_sorted_keys(rj, &n);
+    if (n && !keys) {
+        e->oom = 1;
+        return;
+    }
+    for (size_t i = 0; i < n; i++) {
+        char ptr[API_PTR_LEN];
+        const json_t *v = json_object_get(rj, keys[i]);
+        api_ptr_key(ptr, "/rub", keys[i]);
+        int d = api_model_disk(m, keys[i]);
+        if (!json_is_boolean(v))
+            api_errors_add(e, ptr, "must be true or false");
+        else if (model_ok && d < 0)
+            api_errors_add(e, ptr, "not a disk of the model");
+        else if (d >= 0)
+            m->disks[d].rub_on = json_is_true(v);
+    }
+    free(keys);
+}
+
+static void parse_output(const json_t *doc, api_request *req, int model_ok, api_errors *e)
+{
+    static const api_range order_r = {0.0, 1000.0, 1, 0};
+    const json_t *oj = api_get_object(doc, "output", "", e);
+    const rotor_model *m = &req->base.model;
+    api_check_members(oj, "/output", OUTPUT_KEYS, e);
+    api_get_int(oj, "max_points", "/output", 0, 4096, 16, 1000000, &req->max_points, e);
+    api_get_real(oj, "spectrum_max_order", "/output", 0, 10.0, order_r, &req->max_order, e);
+    const json_t *nodes = json_object_get(oj, "nodes");
+    if (!nodes) {
+        req->n_out = 1;
+        snprintf(req->out_name[0], API_NAME_LEN, "%s", default_node(m));
+        if (model_ok && resolve_node(m, req->out_name[0], &req->out_ref[0]) != 0)
+            api_errors_add(e, "/output/nodes", "the model has no default node");
+        return;
+    }
+    if (!json_is_array(nodes) || json_array_size(nodes) < 1 ||
+        json_array_size(nodes) > ROTOR_MAX_OUTPUT_NODES) {
+        api_errors_add(e, "/output/nodes", "must be an array of 1..%d node names",
+                       ROTOR_MAX_OUTPUT_NODES);
+        return;
+    }
+    for (size_t i = 0; i < json_array_size(nodes); i++) {
+        char ptr[API_PTR_LEN];
+        const json_t *v = json_array_get(nodes, i);
+        api_ptr_index(ptr, "/output/nodes", i);
+        if (!json_is_string(v) || json_string_length(v) >= API_NAME_LEN) {
+            api_errors_add(e, ptr, "must be a node name");
+            continue;
+        }
+        const char *name = json_string_value(v);
+        int dup = 0;
+        for (int k = 0; k < req->n_out; k++)
+            dup |= strcmp(req->out_name[k], name) == 0;
+        if (dup) {
+            api_errors_add(e, ptr, "duplicate node");
+            continue;
+        }
+        api_node_ref ref = {0, 1};
+        if (model_ok && resolve_node(m, name, &ref) != 0) {
+            api_errors_add(e, ptr, "not a node of the model (disk, bearing, <bearing>.ring, "
+                                   "ringN or nodeN)");
+            continue;
+        }
+        snprintf(req->out_name[req->n_out], API_NAME_LEN, "%s", name);
+        req->out_ref[req->n_out++] = ref;
+    }
+}
+
+/* How the sweep values were stated; the normalised request keeps the form. */
+typedef struct sweep_form {
+    int range;   /* from/to/step (else values) */
+    double from, to, step;
+} sweep_form;
+
+static int set_values(api_request *req, int n, api_errors *e)
+{
+    req->values = malloc((size_t)n * sizeof *req->values);
+    if (!req->values) {
+        e->oom = 1;
+        return -1;
+    }
+    req->n_values = n;
+    return 0;
+}
+
+static void parse_sweep(const json_t *doc, api_request *req, const json_t *model_json,
+                        int model_ok, sweep_form *form, api_errors *e)
+{
+    static const double waterfall_g[4] = {2.5, 5, 7.5, 10};
+    const json_t *sj = json_object_get(doc, "sweep");
+    rotor_model *m = &req->base.model;
+    if (req->analysis == ROTOR_ANALYSIS_RESPONSE) {
+        if (sj)
+            api_errors_add(e, "/sweep", "not allowed for analysis response");
+        return;
+    }
+    sj = api_get_object(doc, "sweep", "", e);
+    if (!sj && json_object_get(doc, "sweep"))
+        return;
+    api_check_members(sj, "/sweep", SWEEP_KEYS, e);
+    api_get_bool(sj, "continuation", "/sweep", 0, &req->continuation, e);
+
+    /* param */
+    const char *def_param = req->analysis == ROTOR_ANALYSIS_WATERFALL ? "G" : "speed";
+    const json_t *pj = json_object_get(sj, "param");
+    int param_ok = 1;
+    if (pj && (!json_is_string(pj) || json_string_length(pj) >= sizeof req->param_name)) {
+        api_errors_add(e, "/sweep/param", "must be a parameter name");
+        param_ok = 0;
+    } else {
+        snprintf(req->param_name, sizeof req->param_name, "%s",
+                 pj ? json_string_value(pj) : def_param);
+        const char *why = NULL;
+        if (model_ok || strcmp(req->param_name, "speed") == 0 ||
+            strcmp(req->param_name, "G") == 0 || strcmp(req->param_name, "maneuver.v") == 0)
+            why = resolve_param(req->param_name, m, model_json, req->analysis, &req->param);
+        else
+            param_ok = 0;   /* model has errors: cannot judge a model path */
+        if (why) {
+            api_errors_add(e, "/sweep/param", "%s", why);
+            param_ok = 0;
+        }
+    }
+
+    /* values */
+    int has_range = json_object_get(sj, "from") || json_object_get(sj, "to") ||
+                    json_object_get(sj, "step");
+    const json_t *vj = json_object_get(sj, "values");
+    int values_ok = 0;
+    form->range = 0;
+    if (has_range && vj) {
+        api_errors_add(e, "/sweep/values", "not allowed with from, to, step");
+    } else if (!has_range && !vj) {
+        if (!pj || strcmp(req->param_name, def_param) == 0) {
+            if (req->analysis == ROTOR_ANALYSIS_WATERFALL) {
+                if (set_values(req, 4, e) == 0) {
+                    memcpy(req->values, waterfall_g, sizeof waterfall_g);
+                    values_ok = 1;
+                }
+            } else {
+                form->range = 1;
+                form->from = req->analysis == ROTOR_ANALYSIS_CAMPBELL ? 0 : 500;
+                form->to = 3000;
+                form->step = req->analysis == ROTOR_ANALYSIS_CAMPBELL ? 50 : 10;
+                values_ok = 2;
+            }
+        } else {
+            api_errors_add(e, "/sweep", "from, to and step, or values, required for param %s",
+                           req->param_name);
+        }
+    } else if (has_range) {
+        form->range = 1;
+        int ok = api_get_real(sj, "from", "/sweep", 1, 0, API_ANY, &form->from, e);
+        ok = api_get_real(sj, "to", "/sweep", 1, 0, API_ANY, &form->to, e) && ok;
+        ok = api_get_real(sj, "step", "/sweep", 1, 1, API_POS, &form->step, e) && ok;
+        values_ok = ok ? 2 : 0;
+    } else {
+        size_t n = json_is_array(vj) ? json_array_size(vj) : 0;
+        if (n < 1 || n > API_MAX_SWEEP_POINTS) {
+            api_errors_add(e, "/sweep/values", "must be an array of 1..%d numbers",
+                           API_MAX_SWEEP_POINTS);
+        } else if (set_values(req, (int)n, e) == 0) {
+            values_ok = 1;
+            for (size_t i = 0; i < n; i++) {
+                const json_t *x = json_array_get(vj, i);
+                if (!json_is_number(x)) {
+                    char ptr[API_PTR_LEN];
+                    api_ptr_index(ptr, "/sweep/values", i);
+                    api_errors_add(e, ptr, "must be a finite number");
+                    values_ok = 0;
+                    continue;
+                }
+                req->values[i] = json_number_value(x);
+            }
+        }
+    }
+    if (values_ok == 2) {
+        /* 1e-9 so that 500..3000 step 10 has 251 points despite rounding */
+        double count = floor(fabs(form->to - form->from) / form->step + 1e-9) + 1;
+        if (count > API_MAX_SWEEP_POINTS) {
+            api_errors_add(e, "/sweep", "%.0f points exceed the limit of %d", count,
+                           API_MAX_SWEEP_POINTS);
+            values_ok = 0;
+        } else if (set_values(req, (int)count, e) == 0) {
+            double sign = form->to >= form->from ? 1 : -1;
+            for (int i = 0; i < (int)count; i++)
+                req->values[i] = form->from + sign * i * form->step;
+        } else {
+            values_ok = 0;
+        }
+    }
+    if (values_ok && param_ok) {
+        char text[96];
+        api_range_text(req->param.range, text, sizeof text);
+        for (int i = 0; i < req->n_values; i++) {
+            if (api_range_ok(req->param.range, req->values[i]))
+                continue;
+            char ptr[API_PTR_LEN];
+            if (form->range)
+                snprintf(ptr, sizeof ptr, "/sweep/%s", i == 0 ? "from" : "to");
+            else
+                api_ptr_index(ptr, "/sweep/values", (size_t)i);
+            api_errors_add(e, ptr, "must be %s for param %s", text, req->param_name);
+            values_ok = 0;
+            break;
+        }
+    }
+    /* a model value in range may still make a model core refuses (r >= R) */
+    if (values_ok && param_ok && req->param.kind == API_PARAM_MODEL) {
+        rotor_point *p = malloc(sizeof *p);
+        if (!p) {
+            e->oom = 1;
+            return;
+        }
+        for (int i = 0; i < req->n_values; i++) {
+            rotor_error err;
+            memset(&err, 0, sizeof err);
+            p->model = *m;
+            api_param_apply(&req->param, req->values[i], p, &err);
+            if (rotor_model_check(&p->model, &err) != ROTOR_OK) {
+                api_errors_add(e, "/sweep", "at value %g: %s", req->values[i], err.msg);
+                break;
+            }
+        }
+        free(p);
+    }
+
+    /* dof */
+    const json_t *dj = json_object_get(sj, "dof");
+    if (dj && (!json_is_string(dj) || json_string_length(dj) >= API_NAME_LEN)) {
+        api_errors_add(e, "/sweep/dof", "must be <node>.x or <node>.y");
+        return;
+    }
+    if (dj)
+        snprintf(req->dof_name, sizeof req->dof_name, "%s", json_string_value(dj));
+    else
+        snprintf(req->dof_name, sizeof req->dof_name, "%s.y", default_node(m));
+    char node[API_NAME_LEN + 2];
+    snprintf(node, sizeof node, "%s", req->dof_name);
+    char *dot = strrchr(node, '.');
+    if (!dot || (strcmp(dot, ".x") != 0 && strcmp(dot, ".y") != 0)) {
+        api_errors_add(e, "/sweep/dof", "must be <node>.x or <node>.y");
+        return;
+    }
+    req->dof_comp = dot[1] == 'y';
+    *dot = '\0';
+    if (model_ok && resolve_node(m, node, &req->dof_ref) != 0)
+        api_errors_add(e, "/sweep/dof", "not a node of the model: %s", node);
+}
+
+/* ---- the normalised document --------------------------------------------- */
+
+static json_t *vec3(const double v[3], int *bad)
+{
+    json_t *a = json_array();
+    if (!a) {
+        *bad = 1;
+        return NULL;
+    }
+    for (int i = 0; i < 3; i++)
+        if (json_array_append_new(a, api_real(v[i], bad)) != 0)
+            *bad = 1;
+    return a;
+}
+
+static int put(json_t *o, const char *key, json_t *v, int *bad)
+{
+    if (!v || json_object_set_new(o, key, v) != 0) {
+        *bad = 1;
+        return -1;
+    }
+    return 0;
+}
+
+static json_t *build_normalised(const api_request *req, const sweep_form *form,
+                                json_t *model_json)
+{
+    int bad = 0;
+    const rotor_run *run = &req->base.run;
+    const rotor_model *m = &req->base.model;
+    json_t *o = json_object();
+    if (!o)
+        return NULL;
+    put(o, "analysis", json_string(ANALYSES[req->analysis]), &bad);
+    api_set_real(o, "speed", run->speed, &bad);
+    put(o, "attitude", json_string(ATTITUDES[run->maneuver.attitude]), &bad);
+    api_set_real(o, "G", run->maneuver.G, &bad);
+    json_t *rub = json_object();
+    if (put(o, "rub", rub, &bad) == 0)
+        for (int d = 0; d < m->n_disks; d++)
+            put(rub, m->disks[d].name, json_boolean(m->disks[d].rub_on), &bad);
+    json_t *mv = json_object();
+    if (put(o, "maneuver", mv, &bad) == 0) {
+        api_set_real(mv, "v", run->maneuver.v, &bad);
+        put(mv, "sense", json_integer(run->maneuver.sense), &bad);
+        if (run->maneuver.attitude == ROTOR_ATTITUDE_CUSTOM) {
+            json_t *c = json_object();
+            if (put(mv, "custom", c, &bad) == 0) {
+                put(c, "omega", vec3(run->maneuver.omega, &bad), &bad);
+                put(c, "alpha", vec3(run->maneuver.alpha, &bad), &bad);
+                put(c, "accel", vec3(run->maneuver.accel, &bad), &bad);
+            }
+        }
+    }
+    put(o, "preset", json_string("paper"), &bad);
+    put(o, "model", json_incref(model_json), &bad);
+    json_t *s = json_object();
+    const rotor_solver *sv = &run->solver;
+    if (put(o, "solver", s, &bad) == 0) {
+        put(s, "steps_per_rev", json_integer(sv->steps_per_rev), &bad);
+        put(s, "transient_revs", json_integer(sv->transient_revs), &bad);
+        put(s, "record_revs", json_integer(sv->record_revs), &bad);
+        api_set_real(s, "beta", sv->beta, &bad);
+        api_set_real(s, "gamma", sv->gamma, &bad);
+        api_set_real(s, "tol", sv->tol, &bad);
+        put(s, "max_iter", json_integer(sv->max_iter), &bad);
+        api_set_real(s, "bound", sv->bound, &bad);
+    }
+    json_t *out = json_object(), *nodes = json_array();
+    if (put(o, "output", out, &bad) == 0 && put(out, "nodes", nodes, &bad) == 0) {
+        for (int k = 0; k < req->n_out; k++)
+            if (json_array_append_new(nodes, json_string(req->out_name[k])) != 0)
+                bad = 1;
+        put(out, "max_points", json_integer(req->max_points), &bad);
+        api_set_real(out, "spectrum_max_order", req->max_order, &bad);
+    }
+    if (req->analysis != ROTOR_ANALYSIS_RESPONSE) {
+        json_t *sw = json_object();
+        if (put(o, "sweep", sw, &bad) == 0) {
+            put(sw, "param", json_string(req->param_name), &bad);
+            if (form->range) {
+                api_set_real(sw, "from", form->from, &bad);
+                api_set_real(sw, "to", form->to, &bad);
+                api_set_real(sw, "step", form->step, &bad);
+            } else {
+                json_t *vals = json_array();
+                if (put(sw, "values", vals, &bad) == 0)
+                    for (int i = 0; i < req->n_values; i++)
+                        if (json_array_append_new(vals, api_real(req->values[i], &bad)) != 0)
+                            bad = 1;
+            }
+            put(sw, "continuation", json_boolean(req->continuation), &bad);
+            put(sw, "dof", json_string(req->dof_name), &bad);
+        }
+    }
+    if (bad) {
+        json_decref(o);
+        return NULL;
+    }
+    return o;
+}
+
+json_t *api_request_normalise(const json_t *doc, api_request *req, api_errors *e)
+{
+    json_t *preset = NULL, *merged = NULL, *model_json = NULL, *norm = NULL;
+    rotor_model *paper = NULL;
+    rotor_run *run = &req->base.run;
+    sweep_form form = {0, 0, 0, 0};
+    memset(req, 0, sizeof *req);
+    if (!json_is_object(doc)) {
+        api_errors_add(e, "", "must be an object");
+        return NULL;
+    }
+    api_check_members(doc, "", TOP_KEYS, e);
+    int analysis = 0, attitude = 0, preset_i = 0;
+    api_get_enum(doc, "analysis", "", 1, 0, ANALYSES, &analysis, e);
+    req->analysis = (rotor_analysis)analysis;
+    api_get_real(doc, "speed", "", 0, 2400.0, SPEED_RANGE, &run->speed, e);
+    api_get_enum(doc, "attitude", "", 0, 0, ATTITUDES, &attitude, e);
+    run->maneuver.attitude = (rotor_attitude)attitude;
+    api_get_real(doc, "G", "", 0, 0.0, G_RANGE, &run->maneuver.G, e);
+    parse_maneuver(doc, &run->maneuver, e);
+    if (run->maneuver.attitude != ROTOR_ATTITUDE_CUSTOM) {
+        /* custom frame motion means nothing for the other attitudes */
+        memset(run->maneuver.omega, 0, sizeof run->maneuver.omega);
+        memset(run->maneuver.alpha, 0, sizeof run->maneuver.alpha);
+        memset(run->maneuver.accel, 0, sizeof run->maneuver.accel);
+    }
+    api_get_enum(doc, "preset", "", 0, 0, PRESETS, &preset_i, e);
+    parse_solver(doc, &run->solver, e);
+    run->unbalance = 1;
+
+    /* the model: merge patch onto the preset, then parse with checks */
+    const json_t *patch = api_get_object(doc, "model", "", e);
+    paper = malloc(sizeof *paper);
+    if (!paper)
+        goto oom;
+    rotor_model_paper(paper);
+    preset = api_model_to_json(paper);
+    if (!preset)
+        goto oom;
+    merged = patch ? api_merge_patch(preset, patch) : json_deep_copy(preset);
+    if (!merged)
+        goto oom;
+    /* "model" present but not an object was reported by api_get_object */
+    int model_type_bad = json_object_get(doc, "model") && !patch;
+    int model_ok = api_model_from_json(merged, patch, &req->base.model, e) == 0 &&
+                   !model_type_bad;
+    model_json = model_ok ? api_model_to_json(&req->base.model) : NULL;
+    if (model_ok && !model_json)
+        goto oom;
+
+    parse_rub_flags(doc, &req->base.model, model_ok, e);
+    parse_output(doc, req, model_ok, e);
+    parse_sweep(doc, req, model_json, model_ok, &form, e);
+
+    /* the work cap, so that no request can hold a worker for ever */
+    const rotor_solver *sv = &run->solver;
+    double steps = (double)(sv->transient_revs + sv->record_revs) * sv->steps_per_rev;
+    if (req->analysis == ROTOR_ANALYSIS_RESPONSE && steps > API_MAX_JOB_STEPS)
+        api_errors_add(e, "/solver", "%.0f time steps exceed the cap of %.0f per job", steps,
+                       API_MAX_JOB_STEPS);
+    if ((req->analysis == ROTOR_ANALYSIS_BIFURCATION ||
+         req->analysis == ROTOR_ANALYSIS_WATERFALL) &&
+        steps * req->n_values > API_MAX_JOB_STEPS)
+        api_errors_add(e, "/sweep", "%d points x %.0f steps exceed the cap of %.0f time steps "
+                       "per job", req->n_values, steps, API_MAX_JOB_STEPS);
+    if (api_errors_count(e) > 0)
+        goto done;
+
+    /* outputs as core DOF (the layout of MODEL.md s1) */
+    run->n_out = req->n_out;
+    for (int k = 0; k < req->n_out; k++)
+        run->out_dof[k] = api_dof_of(&req->base.model, req->out_ref[k]);
+    if (req->analysis != ROTOR_ANALYSIS_RESPONSE) {
+        int x = api_dof_of(&req->base.model, req->dof_ref);
+        req->dof = x + req->dof_comp;
+        /* a sweep records the node of its kept DOF */
+        run->n_out = 1;
+        run->out_dof[0] = x;
+    }
+    norm = build_normalised(req, &form, model_json);
+    if (!norm)
+        goto oom;
+    goto done;
+oom:
+    e->oom = 1;
+done:
+    free(paper);
+    json_decref(preset);
+    json_decref(merged);
+    json_decref(model_json);
+    if (!norm)
+        api_request_release(req);
+    return norm;
+}
+
+void api_request_release(api_request *req)
+{
+    if (!req)
+        return;
+    free(req->values);
+    req->values = NULL;
+    req->n_values = 0;
+}

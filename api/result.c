@@ -1,0 +1,532 @@
+/* api/result.c - core results -> the result document (API.md).
+ *
+ * Single-threaded: runs after every task.  Numbers go through a builder
+ * that refuses NaN and Infinity and remembers where the first one was, so
+ * a bad number fails the job loudly instead of turning into null.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "api/internal.h"
+
+typedef struct builder {
+    int bad;          /* a non-finite number or an allocation failed */
+    char where[96];   /* the member of the first non-finite number */
+} builder;
+
+static json_t *num(builder *b, double v, const char *where)
+{
+    int bad = 0;
+    json_t *r = api_real(v, &bad);
+    if (bad && !b->bad)
+        snprintf(b->where, sizeof b->where, "%s", where);
+    b->bad |= bad;
+    return r;
+}
+
+static void set(builder *b, json_t *o, const char *key, json_t *v)
+{
+    if (!v || json_object_set_new(o, key, v) != 0)
+        b->bad = 1;
+}
+
+static void append(builder *b, json_t *a, json_t *v)
+{
+    if (!v || json_array_append_new(a, v) != 0)
+        b->bad = 1;
+}
+
+static json_t *new_object(builder *b)
+{
+    json_t *o = json_object();
+    if (!o)
+        b->bad = 1;
+    return o;
+}
+
+static json_t *new_array(builder *b)
+{
+    json_t *a = json_array();
+    if (!a)
+        b->bad = 1;
+    return a;
+}
+
+/* n numbers v[0], v[stride], ... */
+static json_t *num_array(builder *b, const double *v, int n, int stride, const char *where)
+{
+    json_t *a = new_array(b);
+    for (int i = 0; a && i < n; i++)
+        append(b, a, num(b, v[(size_t)i * (size_t)stride], where));
+    return a;
+}
+
+static json_t *xy(builder *b, double x, double y, const char *where)
+{
+    json_t *o = new_object(b);
+    if (o) {
+        set(b, o, "x", num(b, x, where));
+        set(b, o, "y", num(b, y, where));
+    }
+    return o;
+}
+
+/* ---- model --------------------------------------------------------------- */
+
+static json_t *model_section(builder *b, const rotor_system *sys)
+{
+    const rotor_model *m = rotor_system_model(sys);
+    const double *freqs = NULL, *x = rotor_system_static(sys);
+    int n = rotor_system_natural_frequencies(sys, &freqs);
+    double alpha = 0, beta = 0;
+    rotor_system_rayleigh(sys, &alpha, &beta);
+    json_t *o = new_object(b), *ray = new_object(b), *st = new_object(b);
+    if (!o || !ray || !st) {
+        json_decref(o);
+        json_decref(ray);
+        json_decref(st);
+        return NULL;
+    }
+    set(b, o, "dof", json_integer(rotor_system_dof(sys)));
+    set(b, o, "natural_frequencies", num_array(b, freqs, n, 1, "model.natural_frequencies"));
+    set(b, ray, "alpha", num(b, alpha, "model.rayleigh"));
+    set(b, ray, "beta", num(b, beta, "model.rayleigh"));
+    set(b, o, "rayleigh", ray);
+    for (int d = 0; d < m->n_disks; d++) {
+        int k = rotor_dof_node(sys, m->disks[d].node);
+        set(b, st, m->disks[d].name, xy(b, x[k], x[k + 1], "model.static"));
+    }
+    for (int i = 0; i < m->n_bearings; i++) {
+        char name[API_NAME_LEN];
+        int k = rotor_dof_node(sys, m->bearings[i].node);
+        set(b, st, m->bearings[i].name, xy(b, x[k], x[k + 1], "model.static"));
+        k = rotor_dof_ring(sys, i);
+        if (k < 0)
+            continue;
+        snprintf(name, sizeof name, "%s.ring", m->bearings[i].name);
+        set(b, st, name, xy(b, x[k], x[k + 1], "model.static"));
+    }
+    set(b, o, "static", st);
+    return o;
+}
+
+/* ---- response ---------------------------------------------------------- */
+
+static json_t *channel_stats(builder *b, const double *v, int n)
+{
+    double sum = 0, lo = INFINITY, hi = -INFINITY;
+    for (int i = 0; i < n; i++) {
+        sum += v[i];
+        lo = v[i] < lo ? v[i] : lo;
+        hi = v[i] > hi ? v[i] : hi;
+    }
+    if (n == 0)
+        lo = hi = 0;
+    json_t *o = new_object(b);
+    if (o) {
+        set(b, o, "mean", num(b, n ? sum / n : 0, "orbit.stats"));
+        set(b, o, "min", num(b, lo, "orbit.stats"));
+        set(b, o, "max", num(b, hi, "orbit.stats"));
+        set(b, o, "p2p", num(b, hi - lo, "orbit.stats"));
+    }
+    return o;
+}
+
+static json_t *orbit_entry(builder *b, const api_job *job, int k)
+{
+    const rotor_response *r = &job->resp;
+    int n = r->n_samples, max = job->req.max_points;
+    /* every step-th sample, step = ceil(n / max_points) */
+    int step = n > max ? (n + max - 1) / max : 1;
+    json_t *o = new_object(b), *t = new_array(b), *st = new_object(b);
+    if (!o || !t || !st) {
+        json_decref(o);
+        json_decref(t);
+        json_decref(st);
+        return NULL;
+    }
+    set(b, o, "node", json_string(job->req.out_name[k]));
+    for (int i = 0; i < n; i += step)
+        append(b, t, num(b, r->t0 + i * r->dt, "orbit.t"));
+    set(b, o, "t", t);
+    set(b, o, "x", num_array(b, r->x[k], (n + step - 1) / step, step, "orbit.x"));
+    set(b, o, "y", num_array(b, r->y[k], (n + step - 1) / step, step, "orbit.y"));
+    set(b, st, "x", channel_stats(b, r->x[k], n));
+    set(b, st, "y", channel_stats(b, r->y[k], n));
+    set(b, o, "stats", st);
+    return o;
+}
+
+static json_t *peaks(builder *b, const rotor_spectrum *s)
+{
+    json_t *a = new_array(b);
+    for (int i = 0; a && i < s->n_peaks; i++) {
+        json_t *p = new_object(b);
+        if (!p)
+            break;
+        set(b, p, "order", num(b, s->peaks[i].order, "spectrum.peaks"));
+        set(b, p, "freq_hz", num(b, s->peaks[i].freq_hz, "spectrum.peaks"));
+        set(b, p, "amp", num(b, s->peaks[i].amp, "spectrum.peaks"));
+        append(b, a, p);
+    }
+    return a;
+}
+
+static json_t *spectrum_entry(builder *b, const api_job *job, int k)
+{
+    const rotor_spectrum *sx = &job->spec_x[k], *sy = &job->spec_y[k];
+    json_t *o = new_object(b), *f = new_array(b), *ord = new_array(b), *ax = new_array(b),
+           *ay = new_array(b);
+    if (!o || !f || !ord || !ax || !ay) {
+        json_decref(o);
+        json_decref(f);
+        json_decref(ord);
+        json_decref(ax);
+        json_decref(ay);
+        return NULL;
+    }
+    set(b, o, "node", json_string(job->req.out_name[k]));
+    set(b, o, "f_rot_hz", num(b, sx->f_rot_hz, "spectrum.f_rot_hz"));
+    int n = sx->n_bins < sy->n_bins ? sx->n_bins : sy->n_bins;
+    for (int i = 0; i < n; i++) {
+        double order = sx->f_rot_hz > 0 ? i * sx->df_hz / sx->f_rot_hz : 0;
+        /* 1e-9: an order that is max_order up to rounding is kept */
+        if (order > job->req.max_order * (1 + 1e-9))
+            break;
+        append(b, f, num(b, i * sx->df_hz, "spectrum.freq_hz"));
+        append(b, ord, num(b, order, "spectrum.order"));
+        append(b, ax, num(b, sx->amp[i], "spectrum.amp_x"));
+        append(b, ay, num(b, sy->amp[i], "spectrum.amp_y"));
+    }
+    set(b, o, "freq_hz", f);
+    set(b, o, "order", ord);
+    set(b, o, "amp_x", ax);
+    set(b, o, "amp_y", ay);
+    set(b, o, "peaks_x", peaks(b, sx));
+    set(b, o, "peaks_y", peaks(b, sy));
+    return o;
+}
+
+static void response_sections(builder *b, json_t *doc, const api_job *job)
+{
+    const rotor_response *r = &job->resp;
+    const rotor_model *m = &job->req.base.model;
+    json_t *orbit = new_array(b), *spec = new_array(b), *poinc = new_array(b),
+           *rub = new_object(b), *stats = new_object(b);
+    set(b, doc, "orbit", orbit);
+    set(b, doc, "spectrum", spec);
+    set(b, doc, "poincare", poinc);
+    set(b, doc, "rub", rub);
+    set(b, doc, "stats", stats);
+    if (b->bad)
+        return;
+    for (int k = 0; k < r->n_out && k < job->n_spec; k++) {
+        append(b, orbit, orbit_entry(b, job, k));
+        append(b, spec, spectrum_entry(b, job, k));
+        api_node_ref ref = job->req.out_ref[k];
+        int dof = ref.ring ? rotor_dof_ring(job->sys, ref.index)
+                           : rotor_dof_node(job->sys, ref.index);
+        json_t *p = new_object(b);
+        if (!p)
+            continue;
+        set(b, p, "node", json_string(job->req.out_name[k]));
+        set(b, p, "x", num_array(b, r->poincare ? r->poincare + dof : NULL,
+                                 r->poincare ? r->n_poincare : 0, r->dof, "poincare.x"));
+        set(b, p, "y", num_array(b, r->poincare ? r->poincare + dof + 1 : NULL,
+                                 r->poincare ? r->n_poincare : 0, r->dof, "poincare.y"));
+        append(b, poinc, p);
+    }
+    for (int d = 0; d < m->n_disks; d++) {
+        if (!m->disks[d].rub_on)
+            continue;
+        json_t *o = new_object(b);
+        if (!o)
+            continue;
+        set(b, o, "contact_fraction", num(b, r->rub[d].contact_fraction, "rub"));
+        set(b, o, "max_normal_force", num(b, r->rub[d].max_normal_force, "rub"));
+        set(b, rub, m->disks[d].name, o);
+    }
+    set(b, stats, "steps", json_integer(r->steps));
+    set(b, stats, "newton_iterations_mean",
+        num(b, r->steps > 0 ? (double)r->newton_iterations / (double)r->steps : 0, "stats"));
+}
+
+/* ---- sweeps ------------------------------------------------------------------ */
+
+static json_t *failure_entry(builder *b, int i, double v, const rotor_error *err)
+{
+    json_t *o = new_object(b);
+    if (!o)
+        return NULL;
+    set(b, o, "index", json_integer(i));
+    set(b, o, "value", num(b, v, "failures.value"));
+    set(b, o, "problem", api_problem_run_failed(err));
+    return o;
+}
+
+static void bifurcation_section(builder *b, json_t *doc, const api_job *job, json_t *failures)
+{
+    const rotor_sweep *sw = job->sweep;
+    int n = rotor_sweep_task_count(sw);
+    json_t *o = new_object(b), *vals = new_array(b), *pts = new_array(b), *reg = new_array(b),
+           *per = new_array(b), *p2p = new_array(b);
+    set(b, doc, "bifurcation", o);
+    if (b->bad) {
+        json_decref(vals);
+        json_decref(pts);
+        json_decref(reg);
+        json_decref(per);
+        json_decref(p2p);
+        return;
+    }
+    set(b, o, "param", json_string(job->req.param_name));
+    set(b, o, "dof", json_string(job->req.dof_name));
+    for (int i = 0; i < n; i++) {
+        const rotor_point_result *r = rotor_sweep_result(sw, i);
+        double v = rotor_sweep_value(sw, i);
+        append(b, vals, num(b, v, "bifurcation.values"));
+        if (r->status != ROTOR_OK) {
+            append(b, pts, new_array(b));
+            append(b, reg, json_string("failed"));
+            append(b, per, json_integer(0));
+            append(b, p2p, json_real(0));
+            append(b, failures, failure_entry(b, i, v, &r->error));
+            continue;
+        }
+        append(b, pts, num_array(b, r->poincare, r->poincare ? r->n_poincare : 0, 1,
+                                 "bifurcation.points"));
+        append(b, reg, json_string(rotor_regime_name(r->regime)));
+        append(b, per, json_integer(r->period));
+        append(b, p2p, num(b, r->p2p, "bifurcation.p2p"));
+    }
+    set(b, o, "values", vals);
+    set(b, o, "points", pts);
+    set(b, o, "regime", reg);
+    set(b, o, "period", per);
+    set(b, o, "p2p", p2p);
+    set(b, o, "failures", json_incref(failures));
+}
+
+static void waterfall_section(builder *b, json_t *doc, const api_job *job, json_t *failures)
+{
+    const rotor_sweep *sw = job->sweep;
+    int n = rotor_sweep_task_count(sw), n_order = -1;
+    json_t *o = new_object(b), *vals = new_array(b), *ord = new_array(b), *amp = new_array(b);
+    set(b, doc, "waterfall", o);
+    if (b->bad) {
+        json_decref(vals);
+        json_decref(ord);
+        json_decref(amp);
+        return;
+    }
+    set(b, o, "param", json_string(job->req.param_name));
+    set(b, o, "dof", json_string(job->req.dof_name));
+    for (int i = 0; i < n; i++) {
+        const rotor_point_result *r = rotor_sweep_result(sw, i);
+        double v = rotor_sweep_value(sw, i);
+        append(b, vals, num(b, v, "waterfall.values"));
+        if (r->status != ROTOR_OK) {
+            append(b, amp, new_array(b));
+            append(b, failures, failure_entry(b, i, v, &r->error));
+            continue;
+        }
+        /* the order axis of the first good point; orders per bin do not
+         * depend on speed (bin spacing = 1 / record_revs orders) */
+        if (n_order < 0) {
+            n_order = r->n_bins;
+            for (int k = 0; k < r->n_bins; k++)
+                append(b, ord, num(b, k * r->bin_order, "waterfall.order"));
+        }
+        append(b, amp, num_array(b, r->amp, r->amp ? r->n_bins : 0, 1, "waterfall.amp"));
+    }
+    set(b, o, "values", vals);
+    set(b, o, "order", ord);
+    set(b, o, job->req.dof_comp ? "amp_y" : "amp_x", amp);
+    set(b, o, "failures", json_incref(failures));
+}
+
+/* Campbell: core gives the modes per speed, ascending in frequency, with no
+ * tracking across speeds; branch k is the k-th mode at every speed (fine
+ * while branches do not cross).  Critical speeds: where a branch meets
+ * f = speed, linearly interpolated; forward ones (whirl > 0) are listed in
+ * critical_speeds, all in crossings with their whirl indicator. */
+static void campbell_section(builder *b, json_t *doc, const api_job *job, json_t *failures)
+{
+    const rotor_sweep *sw = job->sweep;
+    int n = rotor_sweep_task_count(sw), n_modes = -1;
+    json_t *o = new_object(b), *speeds = new_array(b), *points = new_array(b),
+           *modes = new_array(b), *crit = new_array(b), *cross = new_array(b);
+    set(b, doc, "campbell", o);
+    if (b->bad) {
+        json_decref(speeds);
+        json_decref(points);
+        json_decref(modes);
+        json_decref(crit);
+        json_decref(cross);
+        return;
+    }
+    for (int i = 0; i < n; i++) {
+        const rotor_point_result *r = rotor_sweep_result(sw, i);
+        double v = rotor_sweep_value(sw, i);
+        append(b, speeds, num(b, v, "campbell.speeds"));
+        json_t *pt = new_array(b);
+        append(b, points, pt);
+        if (r->status != ROTOR_OK) {
+            append(b, failures, failure_entry(b, i, v, &r->error));
+            continue;
+        }
+        if (n_modes < 0 || r->n_modes < n_modes)
+            n_modes = r->n_modes;
+        for (int k = 0; pt && k < r->n_modes; k++) {
+            json_t *md = new_object(b);
+            if (!md)
+                break;
+            set(b, md, "freq", num(b, r->modes[k].freq, "campbell.points"));
+            set(b, md, "zeta", num(b, r->modes[k].zeta, "campbell.points"));
+            set(b, md, "whirl", num(b, r->modes[k].whirl, "campbell.points"));
+            append(b, pt, md);
+        }
+    }
+    for (int k = 0; k < n_modes; k++) {
+        json_t *md = new_object(b), *f = new_array(b), *z = new_array(b), *w = new_array(b);
+        double wsum = 0, prev_d = 0, prev_s = 0, prev_w = 0;
+        int have_prev = 0;
+        for (int i = 0; i < n; i++) {
+            const rotor_point_result *r = rotor_sweep_result(sw, i);
+            if (r->status != ROTOR_OK)
+                continue;
+            const rotor_campbell_mode *cm = &r->modes[k];
+            double s = rotor_sweep_value(sw, i), d = cm->freq - s;
+            append(b, f, num(b, cm->freq, "campbell.modes"));
+            append(b, z, num(b, cm->zeta, "campbell.modes"));
+            append(b, w, num(b, cm->whirl, "campbell.modes"));
+            wsum += cm->whirl;
+            if (have_prev && ((prev_d > 0 && d <= 0) || (prev_d < 0 && d >= 0))) {
+                double a = prev_d / (prev_d - d);
+                double cs = prev_s + a * (s - prev_s), cw = prev_w + a * (cm->whirl - prev_w);
+                json_t *c = new_object(b);
+                if (c) {
+                    set(b, c, "speed", num(b, cs, "campbell.crossings"));
+                    set(b, c, "mode", json_integer(k));
+                    set(b, c, "whirl", num(b, cw, "campbell.crossings"));
+                    append(b, cross, c);
+                }
+                if (cw > 0)
+                    append(b, crit, num(b, cs, "campbell.critical_speeds"));
+            }
+            prev_d = d;
+            prev_s = s;
+            prev_w = cm->whirl;
+            have_prev = 1;
+        }
+        if (!md) {
+            json_decref(f);
+            json_decref(z);
+            json_decref(w);
+            continue;
+        }
+        set(b, md, "freq", f);
+        set(b, md, "zeta", z);
+        set(b, md, "whirl_index", w);
+        set(b, md, "whirl", json_string(wsum >= 0 ? "forward" : "backward"));
+        append(b, modes, md);
+    }
+    set(b, o, "speeds", speeds);
+    set(b, o, "points", points);
+    set(b, o, "modes", modes);
+    set(b, o, "critical_speeds", crit);
+    set(b, o, "crossings", cross);
+    set(b, o, "failures", json_incref(failures));
+}
+
+static void sweep_stats(builder *b, json_t *doc, const rotor_sweep *sw)
+{
+    long steps = 0, iters = 0;
+    for (int i = 0; i < rotor_sweep_task_count(sw); i++) {
+        const rotor_point_result *r = rotor_sweep_result(sw, i);
+        steps += r->steps;
+        iters += r->newton_iterations;
+    }
+    json_t *st = new_object(b);
+    set(b, doc, "stats", st);
+    if (!st)
+        return;
+    set(b, st, "steps", json_integer(steps));
+    set(b, st, "newton_iterations_mean",
+        num(b, steps > 0 ? (double)iters / (double)steps : 0, "stats"));
+}
+
+/* ---- the document -------------------------------------------------------------- */
+
+static api_status failed(const rotor_error *err, char **problem)
+{
+    *problem = api_problem_dump(api_problem_run_failed(err));
+    return *problem ? API_EFAILED : API_ENOMEM;
+}
+
+static api_status internal(const char *detail, char **problem)
+{
+    *problem = api_problem(500, "Internal error", detail);
+    return *problem ? API_EFAILED : API_ENOMEM;
+}
+
+api_status api_result_build(api_job *job, double wall_s, char **result, char **problem)
+{
+    builder b = {0, ""};
+    json_t *doc = NULL, *failures = NULL;
+    api_status st = API_ENOMEM;
+    if (!job->sweep) {
+        if (!job->done)
+            return internal("the response task has not run", problem);
+        if (job->status != ROTOR_OK)
+            return failed(&job->err, problem);
+    } else if (!job->sys) {
+        /* the "model" member describes the base (unswept) model */
+        memset(&job->err, 0, sizeof job->err);
+        rotor_status rs = rotor_system_create(&job->req.base.model, &job->sys, &job->err);
+        if (rs == ROTOR_ENOMEM)
+            return API_ENOMEM;
+        if (rs != ROTOR_OK)
+            return failed(&job->err, problem);
+        /* the sweep's DOF came from api_dof_of() before any system existed */
+        api_node_ref r = job->req.dof_ref;
+        int core_dof = r.ring ? rotor_dof_ring(job->sys, r.index) : rotor_dof_node(job->sys, r.index);
+        if (core_dof != api_dof_of(&job->req.base.model, r))
+            return internal("api and core disagree on the DOF layout", problem);
+    }
+    json_error_t jerr;
+    doc = json_object();
+    failures = json_array();
+    if (!doc || !failures)
+        goto done;
+    set(&b, doc, "schema", json_string("rotor-result/1"));
+    set(&b, doc, "request", json_loads(job->canonical, 0, &jerr));
+    set(&b, doc, "request_hash", json_string(job->hash));
+    set(&b, doc, "model", model_section(&b, job->sys));
+    switch (job->req.analysis) {
+    case ROTOR_ANALYSIS_RESPONSE: response_sections(&b, doc, job); break;
+    case ROTOR_ANALYSIS_BIFURCATION: bifurcation_section(&b, doc, job, failures); break;
+    case ROTOR_ANALYSIS_WATERFALL: waterfall_section(&b, doc, job, failures); break;
+    case ROTOR_ANALYSIS_CAMPBELL: campbell_section(&b, doc, job, failures); break;
+    }
+    if (job->sweep)
+        sweep_stats(&b, doc, job->sweep);
+    json_t *stats = json_object_get(doc, "stats");
+    if (stats)
+        set(&b, stats, "wall_s", num(&b, isfinite(wall_s) ? wall_s : 0, "stats.wall_s"));
+    if (b.bad && b.where[0]) {
+        char detail[160];
+        snprintf(detail, sizeof detail, "a number in %s is not finite", b.where);
+        st = internal(detail, problem);
+        goto done;
+    }
+    if (b.bad)
+        goto done;
+    *result = json_dumps(doc, JSON_COMPACT | JSON_REAL_PRECISION(17));
+    st = *result ? API_OK : API_ENOMEM;
+done:
+    json_decref(failures);
+    json_decref(doc);
+    return st;
+}
