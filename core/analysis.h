@@ -138,5 +138,36 @@ rotor_status rotor_sweep_run_task(rotor_sweep *sw, int i, const volatile int *ca
                                   rotor_error *err);
 const rotor_point_result *rotor_sweep_result(const rotor_sweep *sw, int i);
 double rotor_sweep_value(const rotor_sweep *sw, int i);
+int rotor_sweep_count(const rotor_sweep *sw);
+/* The system of the base point (shared by the points that do not change
+ * the model), for the model summary of the result. */
+const rotor_system *rotor_sweep_system(const rotor_sweep *sw);
+
+/* ---- Campbell tracking over a finished campbell sweep ---------------------- */
+
+typedef struct rotor_crossing {
+    double speed;       /* where the branch frequency equals the speed [rad/s] */
+    int branch;
+    double whirl;       /* whirl indicator interpolated at the crossing */
+    int forward;        /* the branch's label */
+} rotor_crossing;
+
+typedef struct rotor_campbell {
+    int n_speeds, n_branches;
+    double *speeds;                 /* n_speeds */
+    double *freq, *zeta, *whirl;    /* n_branches x n_speeds; NAN where the
+                                       branch has no mode at that speed */
+    int *forward;                   /* per branch: 1 forward, 0 backward */
+    int n_crossings;
+    rotor_crossing *crossings;      /* sorted by speed */
+    int n_critical;
+    double *critical;               /* forward crossings' speeds, ascending */
+} rotor_campbell;
+
+/* Tracks the modes of a campbell sweep across speeds (eigenvector MAC,
+ * greedy), labels each branch by the sign of its mean whirl indicator and
+ * finds the 1x crossings.  Allocates: free with rotor_campbell_free. */
+rotor_status rotor_campbell_track(const rotor_sweep *sw, rotor_campbell *out, rotor_error *err);
+void rotor_campbell_free(rotor_campbell *c);
 
 #endif

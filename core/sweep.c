@@ -1,0 +1,226 @@
+/* core/sweep.c - a sweep split into independent tasks, one per value.
+ *
+ * Thread safety: distinct tasks may run at once on distinct threads; each
+ * writes only its own result slot and reads the shared base system.  A
+ * continuation sweep is sequential: task i starts from task i-1's end
+ * state, so the caller runs its tasks in order. */
+#include "core/internal.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+struct rotor_sweep {
+    rotor_sweep_config cfg;
+    rotor_point base;
+    rotor_system *base_sys;
+    int n;
+    double *values;
+    rotor_point_apply_fn apply;
+    void *ctx;
+    rotor_point_result *res;
+    double **x_end, **v_end;     /* continuation states */
+    double *cage_end;
+};
+
+static void result_free(rotor_point_result *r)
+{
+    free(r->poincare);
+    free(r->amp);
+    free(r->modes);
+    free(r->vecs);
+}
+
+void rotor_sweep_free(rotor_sweep *sw)
+{
+    if (!sw)
+        return;
+    for (int i = 0; i < sw->n; i++) {
+        if (sw->res)
+            result_free(&sw->res[i]);
+        if (sw->x_end) {
+            free(sw->x_end[i]);
+            free(sw->v_end[i]);
+        }
+    }
+    free(sw->res);
+    free(sw->x_end);
+    free(sw->v_end);
+    free(sw->cage_end);
+    free(sw->values);
+    rotor_system_free(sw->base_sys);
+    free(sw);
+}
+
+rotor_status rotor_sweep_create(const rotor_sweep_config *cfg, const rotor_point *base,
+                                const double *values, int n_values, rotor_point_apply_fn apply,
+                                void *ctx, rotor_sweep **out, rotor_error *err)
+{
+    *out = NULL;
+    if (n_values < 1 || !apply)
+        return rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_create", "a sweep needs values");
+    if (cfg->analysis == ROTOR_ANALYSIS_RESPONSE)
+        return rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_create", "response is not a sweep");
+    rotor_sweep *sw = calloc(1, sizeof *sw);
+    if (!sw)
+        return rotor_fail(err, ROTOR_ENOMEM, "rotor_sweep_create", "out of memory");
+    sw->cfg = *cfg;
+    if (sw->cfg.max_modes < 1 || sw->cfg.max_modes > 64)
+        sw->cfg.max_modes = 64;
+    sw->base = *base;
+    sw->n = n_values;
+    sw->apply = apply;
+    sw->ctx = ctx;
+    sw->values = malloc(sizeof(double) * (size_t)n_values);
+    sw->res = calloc((size_t)n_values, sizeof *sw->res);
+    rotor_status st;
+    if (!sw->values || !sw->res) {
+        st = rotor_fail(err, ROTOR_ENOMEM, "rotor_sweep_create", "out of memory");
+        goto fail;
+    }
+    memcpy(sw->values, values, sizeof(double) * (size_t)n_values);
+    if (cfg->continuation) {
+        sw->x_end = calloc((size_t)n_values, sizeof *sw->x_end);
+        sw->v_end = calloc((size_t)n_values, sizeof *sw->v_end);
+        sw->cage_end = calloc((size_t)n_values, sizeof *sw->cage_end);
+        if (!sw->x_end || !sw->v_end || !sw->cage_end) {
+            st = rotor_fail(err, ROTOR_ENOMEM, "rotor_sweep_create", "out of memory");
+            goto fail;
+        }
+    }
+    if ((st = rotor_system_create(&base->model, &sw->base_sys, err)) != ROTOR_OK)
+        goto fail;
+    int dof = cfg->dof, ns = sw->base_sys->n_shaft;
+    if (cfg->analysis != ROTOR_ANALYSIS_CAMPBELL &&
+        (dof < 0 || dof >= sw->base_sys->n || (dof < ns && dof % 4 > 1))) {
+        st = rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_create",
+                        "the kept DOF must be a translational DOF");
+        goto fail;
+    }
+    *out = sw;
+    return ROTOR_OK;
+fail:
+    rotor_sweep_free(sw);
+    return st;
+}
+
+int rotor_sweep_task_count(const rotor_sweep *sw) { return sw->n; }
+int rotor_sweep_count(const rotor_sweep *sw) { return sw->n; }
+int rotor_sweep_is_sequential(const rotor_sweep *sw) { return sw->cfg.continuation != 0; }
+const rotor_point_result *rotor_sweep_result(const rotor_sweep *sw, int i) { return &sw->res[i]; }
+double rotor_sweep_value(const rotor_sweep *sw, int i) { return sw->values[i]; }
+const rotor_system *rotor_sweep_system(const rotor_sweep *sw) { return sw->base_sys; }
+
+static rotor_status run_time_point(rotor_sweep *sw, int i, const rotor_system *sys,
+                                   rotor_point *p, rotor_point_result *r, const volatile int *cancel,
+                                   rotor_error *err)
+{
+    int dof = sw->cfg.dof, ns = sys->n_shaft;
+    int comp = dof < ns ? dof % 4 : (dof - ns) % 2;
+    p->run.n_out = 1;
+    p->run.out_dof[0] = dof - comp;
+    rotor_state init = {0}, *initp = NULL;
+    if (sw->cfg.continuation && i > 0 && sw->x_end[i - 1] && sys->n == sw->base_sys->n) {
+        init.x = sw->x_end[i - 1];
+        init.v = sw->v_end[i - 1];
+        init.cage_phase = sw->cage_end[i - 1];
+        initp = &init;
+    }
+    rotor_response resp;
+    rotor_status st = rotor_response_run(sys, &p->run, initp, &resp, cancel, NULL, NULL, err);
+    if (st != ROTOR_OK)
+        return st;
+    const double *sig = comp == 0 ? resp.x[0] : resp.y[0];
+    double lo = INFINITY, hi = -INFINITY;
+    for (int k = 0; k < resp.n_samples; k++) {
+        lo = fmin(lo, sig[k]);
+        hi = fmax(hi, sig[k]);
+    }
+    r->p2p = hi - lo;
+    r->steps = resp.steps;
+    r->newton_iterations = resp.newton_iterations;
+    if (sw->cfg.analysis == ROTOR_ANALYSIS_BIFURCATION) {
+        r->n_poincare = resp.n_poincare;
+        r->poincare = malloc(sizeof(double) * (size_t)resp.n_poincare);
+        if (!r->poincare) {
+            st = rotor_fail(err, ROTOR_ENOMEM, "rotor_sweep_run_task", "out of memory");
+            goto done;
+        }
+        for (int k = 0; k < resp.n_poincare; k++)
+            r->poincare[k] = resp.poincare[(size_t)k * resp.dof + dof];
+        r->regime = rotor_regime_classify(r->poincare, r->n_poincare, r->p2p, &r->period);
+    } else {
+        rotor_spectrum spec;
+        if ((st = rotor_spectrum_compute(sig, resp.n_samples, resp.dt, p->run.speed, &spec, err)) !=
+            ROTOR_OK)
+            goto done;
+        double bin_order = spec.df_hz / spec.f_rot_hz;
+        int keep = (int)floor(sw->cfg.max_order / bin_order + 1e-9) + 1;
+        if (keep > spec.n_bins)
+            keep = spec.n_bins;
+        r->bin_order = bin_order;
+        r->n_bins = keep;
+        r->amp = malloc(sizeof(double) * (size_t)keep);
+        if (!r->amp) {
+            rotor_spectrum_free(&spec);
+            st = rotor_fail(err, ROTOR_ENOMEM, "rotor_sweep_run_task", "out of memory");
+            goto done;
+        }
+        memcpy(r->amp, spec.amp, sizeof(double) * (size_t)keep);
+        rotor_spectrum_free(&spec);
+    }
+    if (sw->cfg.continuation) {
+        sw->x_end[i] = resp.x_end;
+        sw->v_end[i] = resp.v_end;
+        sw->cage_end[i] = resp.cage_phase_end;
+        resp.x_end = resp.v_end = NULL;
+    }
+done:
+    rotor_response_free(&resp);
+    return st;
+}
+
+rotor_status rotor_sweep_run_task(rotor_sweep *sw, int i, const volatile int *cancel,
+                                  rotor_error *err)
+{
+    if (i < 0 || i >= sw->n)
+        return rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_run_task", "no task %d", i);
+    rotor_point_result *r = &sw->res[i];
+    result_free(r);
+    memset(r, 0, sizeof *r);
+    rotor_point p = sw->base;
+    rotor_error perr;
+    memset(&perr, 0, sizeof perr);
+    rotor_system *own = NULL;
+    const rotor_system *sys = sw->base_sys;
+    rotor_status st = sw->apply(sw->ctx, sw->values[i], &p, &perr);
+    if (st == ROTOR_OK && memcmp(&p.model, &sw->base.model, sizeof p.model) != 0) {
+        st = rotor_system_create(&p.model, &own, &perr);
+        sys = own;
+    }
+    if (st == ROTOR_OK) {
+        if (sw->cfg.analysis == ROTOR_ANALYSIS_CAMPBELL) {
+            int mm = sw->cfg.max_modes;
+            r->modes = malloc(sizeof *r->modes * (size_t)mm);
+            r->vecs = malloc(sizeof(double) * (size_t)mm * 2 * (size_t)sys->n);
+            if (!r->modes || !r->vecs)
+                st = rotor_fail(&perr, ROTOR_ENOMEM, "rotor_sweep_run_task", "out of memory");
+            else
+                st = rotor_campbell_point(sys, p.run.speed, &p.run.maneuver, mm, r->modes, r->vecs,
+                                          &r->n_modes, &perr);
+        } else {
+            st = run_time_point(sw, i, sys, &p, r, cancel, &perr);
+        }
+    }
+    rotor_system_free(own);
+    if (st == ROTOR_ECANCELLED || st == ROTOR_ENOMEM) {
+        if (err)
+            *err = perr;
+        return st;
+    }
+    r->status = st;
+    r->error = perr;
+    if (st != ROTOR_OK)
+        r->regime = ROTOR_REGIME_UNRESOLVED;
+    return ROTOR_OK;
+}
