@@ -346,98 +346,78 @@ static void waterfall_section(builder *b, json_t *doc, const api_job *job, json_
     set(b, o, "failures", json_incref(failures));
 }
 
-/* Campbell: core gives the modes per speed, ascending in frequency, with no
- * tracking across speeds; branch k is the k-th mode at every speed (fine
- * while branches do not cross).  Critical speeds: where a branch meets
- * f = speed, linearly interpolated; forward ones (whirl > 0) are listed in
- * critical_speeds, all in crossings with their whirl indicator. */
+/* NaN marks "no value here" (a branch without a mode at that speed): null,
+ * never a number. */
+static json_t *num_or_null(builder *b, double v, const char *where)
+{
+    return isnan(v) ? json_null() : num(b, v, where);
+}
+
+/* Campbell: core tracks the branches across speeds (rotor_campbell_track:
+ * eigenvector MAC), labels them and finds the 1x crossings. */
 static void campbell_section(builder *b, json_t *doc, const api_job *job, json_t *failures)
 {
     const rotor_sweep *sw = job->sweep;
-    int n = rotor_sweep_task_count(sw), n_modes = -1;
-    json_t *o = new_object(b), *speeds = new_array(b), *points = new_array(b),
-           *modes = new_array(b), *crit = new_array(b), *cross = new_array(b);
-    set(b, doc, "campbell", o);
-    if (b->bad) {
-        json_decref(speeds);
-        json_decref(points);
-        json_decref(modes);
-        json_decref(crit);
-        json_decref(cross);
+    rotor_campbell c;
+    rotor_error err;
+    memset(&err, 0, sizeof err);
+    if (rotor_campbell_track(sw, &c, &err) != ROTOR_OK) {
+        b->bad = 1;
         return;
     }
-    for (int i = 0; i < n; i++) {
-        const rotor_point_result *r = rotor_sweep_result(sw, i);
-        double v = rotor_sweep_value(sw, i);
-        append(b, speeds, num(b, v, "campbell.speeds"));
-        json_t *pt = new_array(b);
-        append(b, points, pt);
-        if (r->status != ROTOR_OK) {
-            append(b, failures, failure_entry(b, i, v, &r->error));
-            continue;
-        }
-        if (n_modes < 0 || r->n_modes < n_modes)
-            n_modes = r->n_modes;
-        for (int k = 0; pt && k < r->n_modes; k++) {
-            json_t *md = new_object(b);
-            if (!md)
-                break;
-            set(b, md, "freq", num(b, r->modes[k].freq, "campbell.points"));
-            set(b, md, "zeta", num(b, r->modes[k].zeta, "campbell.points"));
-            set(b, md, "whirl", num(b, r->modes[k].whirl, "campbell.points"));
-            append(b, pt, md);
-        }
-    }
-    for (int k = 0; k < n_modes; k++) {
+    int n = c.n_speeds;
+    json_t *o = new_object(b), *modes = new_array(b), *crit = new_array(b),
+           *cross = new_array(b);
+    set(b, doc, "campbell", o);
+    set(b, o, "speeds", num_array(b, c.speeds, n, 1, "campbell.speeds"));
+    for (int k = 0; k < c.n_branches; k++) {
         json_t *md = new_object(b), *f = new_array(b), *z = new_array(b), *w = new_array(b);
-        double wsum = 0, prev_d = 0, prev_s = 0, prev_w = 0;
-        int have_prev = 0;
-        for (int i = 0; i < n; i++) {
-            const rotor_point_result *r = rotor_sweep_result(sw, i);
-            if (r->status != ROTOR_OK)
-                continue;
-            const rotor_campbell_mode *cm = &r->modes[k];
-            double s = rotor_sweep_value(sw, i), d = cm->freq - s;
-            append(b, f, num(b, cm->freq, "campbell.modes"));
-            append(b, z, num(b, cm->zeta, "campbell.modes"));
-            append(b, w, num(b, cm->whirl, "campbell.modes"));
-            wsum += cm->whirl;
-            if (have_prev && ((prev_d > 0 && d <= 0) || (prev_d < 0 && d >= 0))) {
-                double a = prev_d / (prev_d - d);
-                double cs = prev_s + a * (s - prev_s), cw = prev_w + a * (cm->whirl - prev_w);
-                json_t *c = new_object(b);
-                if (c) {
-                    set(b, c, "speed", num(b, cs, "campbell.crossings"));
-                    set(b, c, "mode", json_integer(k));
-                    set(b, c, "whirl", num(b, cw, "campbell.crossings"));
-                    append(b, cross, c);
-                }
-                if (cw > 0)
-                    append(b, crit, num(b, cs, "campbell.critical_speeds"));
-            }
-            prev_d = d;
-            prev_s = s;
-            prev_w = cm->whirl;
-            have_prev = 1;
+        for (int i = 0; f && z && w && i < n; i++) {
+            size_t cell = (size_t)k * (size_t)n + (size_t)i;
+            append(b, f, num_or_null(b, c.freq[cell], "campbell.modes"));
+            append(b, z, num_or_null(b, c.zeta[cell], "campbell.modes"));
+            append(b, w, num_or_null(b, c.whirl[cell], "campbell.modes"));
         }
-        if (!md) {
+        if (md) {
+            set(b, md, "freq", f);
+            set(b, md, "zeta", z);
+            set(b, md, "whirl_index", w);
+            set(b, md, "whirl", json_string(c.forward[k] ? "forward" : "backward"));
+        } else {
             json_decref(f);
             json_decref(z);
             json_decref(w);
-            continue;
         }
-        set(b, md, "freq", f);
-        set(b, md, "zeta", z);
-        set(b, md, "whirl_index", w);
-        set(b, md, "whirl", json_string(wsum >= 0 ? "forward" : "backward"));
         append(b, modes, md);
     }
-    set(b, o, "speeds", speeds);
-    set(b, o, "points", points);
-    set(b, o, "modes", modes);
-    set(b, o, "critical_speeds", crit);
-    set(b, o, "crossings", cross);
-    set(b, o, "failures", json_incref(failures));
+    for (int i = 0; i < c.n_crossings; i++) {
+        json_t *x = new_object(b);
+        if (!x)
+            break;
+        set(b, x, "speed", num(b, c.crossings[i].speed, "campbell.crossings"));
+        set(b, x, "mode", json_integer(c.crossings[i].branch));
+        set(b, x, "whirl_index", num(b, c.crossings[i].whirl, "campbell.crossings"));
+        set(b, x, "whirl", json_string(c.crossings[i].forward ? "forward" : "backward"));
+        append(b, cross, x);
+    }
+    for (int i = 0; i < c.n_critical; i++)
+        append(b, crit, num(b, c.critical[i], "campbell.critical_speeds"));
+    for (int i = 0; i < rotor_sweep_task_count(sw); i++) {
+        const rotor_point_result *r = rotor_sweep_result(sw, i);
+        if (r->status != ROTOR_OK)
+            append(b, failures, failure_entry(b, i, rotor_sweep_value(sw, i), &r->error));
+    }
+    if (o) {
+        set(b, o, "modes", modes);
+        set(b, o, "critical_speeds", crit);
+        set(b, o, "crossings", cross);
+        set(b, o, "failures", json_incref(failures));
+    } else {
+        json_decref(modes);
+        json_decref(crit);
+        json_decref(cross);
+    }
+    rotor_campbell_free(&c);
 }
 
 static void sweep_stats(builder *b, json_t *doc, const rotor_sweep *sw)
@@ -481,17 +461,13 @@ api_status api_result_build(api_job *job, double wall_s, char **result, char **p
             return internal("the response task has not run", problem);
         if (job->status != ROTOR_OK)
             return failed(&job->err, problem);
-    } else if (!job->sys) {
-        /* the "model" member describes the base (unswept) model */
-        memset(&job->err, 0, sizeof job->err);
-        rotor_status rs = rotor_system_create(&job->req.base.model, &job->sys, &job->err);
-        if (rs == ROTOR_ENOMEM)
-            return API_ENOMEM;
-        if (rs != ROTOR_OK)
-            return failed(&job->err, problem);
+    }
+    /* the "model" member describes the base (unswept) model */
+    const rotor_system *sys = job->sweep ? rotor_sweep_system(job->sweep) : job->sys;
+    if (job->sweep) {
         /* the sweep's DOF came from api_dof_of() before any system existed */
         api_node_ref r = job->req.dof_ref;
-        int core_dof = r.ring ? rotor_dof_ring(job->sys, r.index) : rotor_dof_node(job->sys, r.index);
+        int core_dof = r.ring ? rotor_dof_ring(sys, r.index) : rotor_dof_node(sys, r.index);
         if (core_dof != api_dof_of(&job->req.base.model, r))
             return internal("api and core disagree on the DOF layout", problem);
     }
@@ -503,7 +479,7 @@ api_status api_result_build(api_job *job, double wall_s, char **result, char **p
     set(&b, doc, "schema", json_string("rotor-result/1"));
     set(&b, doc, "request", json_loads(job->canonical, 0, &jerr));
     set(&b, doc, "request_hash", json_string(job->hash));
-    set(&b, doc, "model", model_section(&b, job->sys));
+    set(&b, doc, "model", model_section(&b, sys));
     switch (job->req.analysis) {
     case ROTOR_ANALYSIS_RESPONSE: response_sections(&b, doc, job); break;
     case ROTOR_ANALYSIS_BIFURCATION: bifurcation_section(&b, doc, job, failures); break;

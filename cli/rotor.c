@@ -1,0 +1,306 @@
+/* cli/rotor.c - the in-process runner: rotor run | validate | preset.
+ *
+ * Exit codes: 0 ok, 2 bad request (problem document on stderr), 1 run
+ * failed (problem document on stderr).  The result goes to stdout or -o;
+ * progress goes to stderr only when it is a terminal, so that scripts see
+ * documents only.  Sweep tasks run on N threads taking the next task index
+ * from a shared counter; results land in per-task slots, so the document is
+ * the same whatever N.
+ */
+#include <errno.h>
+#include <jansson.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "api/job.h"
+#include "core/analysis.h"
+
+void openblas_set_num_threads(int);
+
+#define EXIT_BAD_REQUEST 2
+#define EXIT_RUN_FAILED 1
+
+static void usage(void)
+{
+    fprintf(stderr, "usage: rotor run REQ.json [-o OUT.json] [--threads N]\n"
+                    "       rotor validate REQ.json\n"
+                    "       rotor preset paper\n"
+                    "REQ.json may be - for stdin.\n");
+}
+
+/* Reads a whole file ("-" = stdin).  Allocates; NULL with errno set. */
+static char *read_all(const char *path, size_t *len)
+{
+    FILE *f = strcmp(path, "-") == 0 ? stdin : fopen(path, "rb");
+    char *buf = NULL;
+    size_t cap = 0, n = 0;
+    if (!f)
+        return NULL;
+    for (;;) {
+        if (n + 4096 + 1 > cap) {
+            size_t ncap = cap ? cap * 2 : 65536;
+            char *nb = realloc(buf, ncap);
+            if (!nb)
+                goto fail;
+            buf = nb;
+            cap = ncap;
+        }
+        size_t got = fread(buf + n, 1, cap - n - 1, f);
+        n += got;
+        if (got == 0)
+            break;
+    }
+    if (ferror(f))
+        goto fail;
+    if (f != stdin)
+        fclose(f);
+    buf[n] = '\0';
+    *len = n;
+    return buf;
+fail:
+    if (f != stdin)
+        fclose(f);
+    free(buf);
+    return NULL;
+}
+
+static int write_text(const char *path, const char *text)
+{
+    FILE *f = path ? fopen(path, "wb") : stdout;
+    if (!f)
+        return -1;
+    int bad = fputs(text, f) < 0 || fputc('\n', f) == EOF;
+    bad |= path ? fclose(f) != 0 : fflush(f) != 0;
+    return bad ? -1 : 0;
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* ---- running the tasks ---------------------------------------------------- */
+
+typedef struct runner {
+    api_job *job;
+    int n_tasks;
+    pthread_mutex_t lock;
+    int next;              /* next task index to take */
+    int finished;          /* tasks done */
+    api_status status;     /* first failure */
+    volatile int cancel;   /* raised on the first failure: the others stop */
+    int show;              /* progress on stderr */
+    int shown;             /* last percentage printed */
+} runner;
+
+static void show_progress(runner *r, double fraction)
+{
+    int pct = (int)(100.0 * fraction);
+    if (pct == r->shown)
+        return;
+    r->shown = pct;
+    fprintf(stderr, "\r%s: %3d%% (%d/%d tasks)", api_job_analysis(r->job), pct, r->finished,
+            r->n_tasks);
+}
+
+static void on_progress(void *ctx, int task, double fraction)
+{
+    runner *r = ctx;
+    (void)task;
+    if (!r->show)
+        return;
+    pthread_mutex_lock(&r->lock);
+    show_progress(r, (r->finished + fraction) / r->n_tasks);
+    pthread_mutex_unlock(&r->lock);
+}
+
+static void *worker(void *arg)
+{
+    runner *r = arg;
+    for (;;) {
+        pthread_mutex_lock(&r->lock);
+        int i = r->cancel ? r->n_tasks : r->next++;
+        pthread_mutex_unlock(&r->lock);
+        if (i >= r->n_tasks)
+            return NULL;
+        api_status st = api_job_run_task(r->job, i, &r->cancel, on_progress, r);
+        pthread_mutex_lock(&r->lock);
+        r->finished++;
+        if (st != API_OK && r->status == API_OK) {
+            r->status = st;
+            r->cancel = 1;
+        }
+        if (r->show)
+            show_progress(r, (double)r->finished / r->n_tasks);
+        pthread_mutex_unlock(&r->lock);
+    }
+}
+
+static api_status run_tasks(api_job *job, int threads)
+{
+    runner r = {.job = job, .n_tasks = api_job_task_count(job), .status = API_OK,
+                .show = isatty(2), .shown = -1};
+    pthread_t tid[256];
+    int n = 0;
+    pthread_mutex_init(&r.lock, NULL);
+    if (api_job_is_sequential(job) || threads < 1)
+        threads = 1;
+    if (threads > r.n_tasks)
+        threads = r.n_tasks;
+    if (threads > 256)
+        threads = 256;
+    /* the calling thread is a worker too */
+    for (; n < threads - 1; n++)
+        if (pthread_create(&tid[n], NULL, worker, &r) != 0)
+            break;
+    worker(&r);
+    for (int k = 0; k < n; k++)
+        pthread_join(tid[k], NULL);
+    if (r.show)
+        fputc('\n', stderr);
+    pthread_mutex_destroy(&r.lock);
+    return r.status;
+}
+
+/* ---- commands ------------------------------------------------------------- */
+
+static int print_problem(char *problem, int code)
+{
+    fprintf(stderr, "%s\n", problem ? problem : "{\"title\":\"out of memory\"}");
+    free(problem);
+    return code;
+}
+
+static api_job *load_job(const char *path, int *code)
+{
+    size_t len = 0;
+    char *text = read_all(path, &len), *problem = NULL;
+    api_job *job = NULL;
+    if (!text) {
+        char detail[512];
+        snprintf(detail, sizeof detail, "cannot read %s: %s", path, strerror(errno));
+        *code = print_problem(api_problem(400, "Invalid request", detail), EXIT_BAD_REQUEST);
+        return NULL;
+    }
+    api_status st = api_job_create(text, len, &job, &problem);
+    free(text);
+    if (st != API_OK)
+        *code = print_problem(problem, st == API_EINVALID ? EXIT_BAD_REQUEST : EXIT_RUN_FAILED);
+    return job;
+}
+
+static int cmd_run(int argc, char **argv)
+{
+    const char *in = NULL, *out = NULL;
+    long threads = sysconf(_SC_NPROCESSORS_ONLN);
+    for (int i = 0; i < argc; i++) {
+        if (strcmp(argv[i], "-o") == 0 && i + 1 < argc) {
+            out = argv[++i];
+        } else if (strcmp(argv[i], "--threads") == 0 && i + 1 < argc) {
+            char *end;
+            threads = strtol(argv[++i], &end, 10);
+            if (*end || threads < 1) {
+                usage();
+                return EXIT_BAD_REQUEST;
+            }
+        } else if (!in) {
+            in = argv[i];
+        } else {
+            usage();
+            return EXIT_BAD_REQUEST;
+        }
+    }
+    if (!in) {
+        usage();
+        return EXIT_BAD_REQUEST;
+    }
+    int code = 0;
+    api_job *job = load_job(in, &code);
+    if (!job)
+        return code;
+    char *result = NULL, *problem = NULL;
+    double t0 = now_s();
+    api_status st = run_tasks(job, threads > 0 ? (int)threads : 1);
+    if (st == API_OK || st == API_EFAILED)   /* a failed run has its problem */
+        st = api_job_result(job, now_s() - t0, &result, &problem);
+    if (st == API_OK) {
+        if (write_text(out, result) != 0) {
+            fprintf(stderr, "rotor: cannot write %s: %s\n", out ? out : "stdout",
+                    strerror(errno));
+            code = EXIT_RUN_FAILED;
+        }
+    } else {
+        if (!problem)
+            problem = api_problem(500, "Run failed",
+                                  st == API_ECANCELLED ? "cancelled" : "out of memory");
+        code = print_problem(problem, EXIT_RUN_FAILED);
+        problem = NULL;
+    }
+    free(result);
+    free(problem);
+    api_job_free(job);
+    return code;
+}
+
+static int cmd_validate(int argc, char **argv)
+{
+    if (argc != 1) {
+        usage();
+        return EXIT_BAD_REQUEST;
+    }
+    int code = 0;
+    api_job *job = load_job(argv[0], &code);
+    if (!job)
+        return code;
+    json_error_t jerr;
+    json_t *doc = json_loads(api_job_canonical(job), 0, &jerr);
+    char *text = doc ? json_dumps(doc, JSON_INDENT(2) | JSON_SORT_KEYS | JSON_REAL_PRECISION(17))
+                     : NULL;
+    code = text && write_text(NULL, text) == 0 ? 0 : EXIT_RUN_FAILED;
+    free(text);
+    json_decref(doc);
+    api_job_free(job);
+    return code;
+}
+
+static int cmd_preset(int argc, char **argv)
+{
+    if (argc != 1) {
+        usage();
+        return EXIT_BAD_REQUEST;
+    }
+    char *text = api_preset_json(argv[0]);
+    if (!text) {
+        fprintf(stderr, "rotor: unknown preset %s (known: paper)\n", argv[0]);
+        return EXIT_BAD_REQUEST;
+    }
+    int code = write_text(NULL, text) == 0 ? 0 : EXIT_RUN_FAILED;
+    free(text);
+    return code;
+}
+
+int main(int argc, char **argv)
+{
+    /* parallelism is ours (one task per thread); OpenBLAS threads on top
+     * of that only oversubscribe the cores */
+    openblas_set_num_threads(1);
+    int code;
+    if (argc >= 2 && strcmp(argv[1], "run") == 0)
+        code = cmd_run(argc - 2, argv + 2);
+    else if (argc >= 2 && strcmp(argv[1], "validate") == 0)
+        code = cmd_validate(argc - 2, argv + 2);
+    else if (argc >= 2 && strcmp(argv[1], "preset") == 0)
+        code = cmd_preset(argc - 2, argv + 2);
+    else {
+        usage();
+        code = EXIT_BAD_REQUEST;
+    }
+    rotor_spectrum_cleanup();
+    return code;
+}
