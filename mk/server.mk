@@ -1,0 +1,23 @@
+# rotord extras (included by the Makefile).
+#
+# build/rotord-fake: the daemon linked against tests/fake/fake_job.c (a
+# sleep-based engine behind api/job.h) instead of api/ and core/: the
+# queue, fairness, cancel and restart tests use it, independent of physics.
+
+FAKE_OBJ := $(BUILD)/obj/tests/fake/fake_job.o
+
+$(BUILD)/rotord-fake: $(BUILD)/obj/server/main.o $(SRV_OBJ) $(FAKE_OBJ)
+	$(CC) $(LDFLAGS) -o $@ $^ $(SRV_LIBS) $(API_LIBS) -lopenblas -lm -lpthread
+
+# make e2e also builds the fake daemon.
+e2e: $(BUILD)/rotord-fake
+
+.PHONY: run-daemon
+# Starts rotord on 127.0.0.1:8080 with its data in ./var/.
+run-daemon: $(BUILD)/rotord
+	@echo "rotord: http://127.0.0.1:8080  (data in ./var/, Ctrl-C stops)"
+	@echo "Submit the paper's pitching case:"
+	@echo "  curl -si -X POST -H 'Content-Type: application/json' -d '{\"analysis\":\"response\",\"speed\":2400,\"attitude\":\"pitch\",\"G\":5,\"rub\":{\"disk1\":true,\"disk2\":true}}' http://127.0.0.1:8080/v1/jobs"
+	@echo "Then poll the Location it returns, and get the result:"
+	@echo "  curl -s 'http://127.0.0.1:8080/v1/jobs/ID?wait=30'; curl -s http://127.0.0.1:8080/v1/jobs/ID/result"
+	@exec $(BUILD)/rotord --listen 127.0.0.1:8080 --data var

@@ -1,0 +1,124 @@
+/* server/config.c - see config.h. */
+#include "server/config.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "server/log.h"
+
+const char srv_config_usage[] =
+    "usage: rotord [--listen HOST:PORT] [--data DIR] [--workers N] [--token-file F]\n"
+    "              [--log-level error|warn|info|debug] [--queue-max N]\n"
+    "              [--http-threads N] [--drain-timeout S] [--web-dir DIR] [--openapi F]\n"
+    "Each flag also from the environment: ROTORD_LISTEN, ROTORD_DATA, ROTORD_WORKERS,\n"
+    "ROTORD_TOKEN_FILE, ROTORD_LOG_LEVEL, ROTORD_QUEUE_MAX, ROTORD_HTTP_THREADS,\n"
+    "ROTORD_DRAIN_TIMEOUT, ROTORD_WEB_DIR, ROTORD_OPENAPI.\n";
+
+typedef struct option_def {
+    const char *flag, *env;
+    int is_int;
+    size_t offset, size;
+    long lo, hi;
+} option_def;
+
+#define STR_OPT(f, e, m) {f, e, 0, offsetof(srv_config, m), sizeof(((srv_config *)0)->m), 0, 0}
+#define INT_OPT(f, e, m, lo, hi) {f, e, 1, offsetof(srv_config, m), 0, lo, hi}
+
+static const option_def options[] = {
+    STR_OPT("--listen", "ROTORD_LISTEN", listen),
+    STR_OPT("--data", "ROTORD_DATA", data),
+    STR_OPT("--token-file", "ROTORD_TOKEN_FILE", token_file),
+    STR_OPT("--web-dir", "ROTORD_WEB_DIR", web_dir),
+    STR_OPT("--openapi", "ROTORD_OPENAPI", openapi),
+    INT_OPT("--workers", "ROTORD_WORKERS", workers, 1, 1024),
+    INT_OPT("--http-threads", "ROTORD_HTTP_THREADS", http_threads, 1, 256),
+    INT_OPT("--queue-max", "ROTORD_QUEUE_MAX", queue_max, 1, 10000000),
+    INT_OPT("--drain-timeout", "ROTORD_DRAIN_TIMEOUT", drain_s, 0, 3600),
+    {"--log-level", "ROTORD_LOG_LEVEL", 2, offsetof(srv_config, log_level), 0, 0, 0},
+};
+#define NOPTIONS (sizeof options / sizeof options[0])
+
+static int set_option(srv_config *c, const option_def *o, const char *value, char *err,
+                      size_t errsz)
+{
+    char *field = (char *)c + o->offset;
+    if (o->is_int == 0) {
+        if (strlen(value) >= o->size) {
+            snprintf(err, errsz, "%s: value too long", o->flag);
+            return -1;
+        }
+        memcpy(field, value, strlen(value) + 1);
+        return 0;
+    }
+    if (o->is_int == 2) {
+        int level = srv_log_parse_level(value);
+        if (level < 0) {
+            snprintf(err, errsz, "%s: want error, warn, info or debug", o->flag);
+            return -1;
+        }
+        *(int *)field = level;
+        return 0;
+    }
+    char *end;
+    errno = 0;
+    long v = strtol(value, &end, 10);
+    if (errno != 0 || end == value || *end != '\0' || v < o->lo || v > o->hi) {
+        snprintf(err, errsz, "%s: want a whole number in %ld..%ld", o->flag, o->lo, o->hi);
+        return -1;
+    }
+    *(int *)field = (int)v;
+    return 0;
+}
+
+int srv_config_parse(srv_config *c, int argc, char **argv, char *err, size_t errsz)
+{
+    memset(c, 0, sizeof *c);
+    snprintf(c->listen, sizeof c->listen, "127.0.0.1:8080");
+    snprintf(c->data, sizeof c->data, "var");
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    c->workers = cores > 0 ? (int)cores : 1;
+    c->http_threads = 4;
+    c->queue_max = 1000;
+    c->log_level = SRV_LOG_INFO;
+    c->drain_s = 5;
+    c->conn_timeout_s = 30;
+    for (size_t i = 0; i < NOPTIONS; i++) {
+        const char *v = getenv(options[i].env);
+        if (v != NULL && *v != '\0' && set_option(c, &options[i], v, err, errsz) != 0)
+            return -1;
+    }
+    for (int a = 1; a < argc; a++) {
+        if (strcmp(argv[a], "--help") == 0 || strcmp(argv[a], "-h") == 0) {
+            snprintf(err, errsz, "%s", srv_config_usage);
+            return 1;
+        }
+        const option_def *o = NULL;
+        const char *value = NULL;
+        for (size_t i = 0; i < NOPTIONS && o == NULL; i++) {
+            size_t n = strlen(options[i].flag);
+            if (strncmp(argv[a], options[i].flag, n) != 0)
+                continue;
+            if (argv[a][n] == '=') {
+                o = &options[i];
+                value = argv[a] + n + 1;
+            } else if (argv[a][n] == '\0') {
+                o = &options[i];
+                if (a + 1 >= argc) {
+                    snprintf(err, errsz, "%s needs a value", o->flag);
+                    return -1;
+                }
+                value = argv[++a];
+            }
+        }
+        if (o == NULL) {
+            snprintf(err, errsz, "unknown argument %s\n%s", argv[a], srv_config_usage);
+            return -1;
+        }
+        if (set_option(c, o, value, err, errsz) != 0)
+            return -1;
+    }
+    return 0;
+}

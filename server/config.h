@@ -1,0 +1,30 @@
+/* server/config.h - rotord's settings from flags and ROTORD_* variables
+ * (a flag wins over its variable).
+ *
+ * Thread safety: parsed once by the main thread before threads start.
+ */
+#ifndef SRV_CONFIG_H
+#define SRV_CONFIG_H
+
+#include <stddef.h>
+
+typedef struct srv_config {
+    char listen[128];
+    char data[4096];
+    char token_file[4096];
+    char web_dir[4096];
+    char openapi[4096];
+    int workers;
+    int http_threads;
+    int queue_max;
+    int log_level;
+    int drain_s;
+    int conn_timeout_s;
+} srv_config;
+
+/* Fills c from defaults, the environment, then argv.  Returns 0, 1 for
+ * --help (usage in err), -1 with a message in err. */
+int srv_config_parse(srv_config *c, int argc, char **argv, char *err, size_t errsz);
+extern const char srv_config_usage[];
+
+#endif

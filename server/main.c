@@ -1,0 +1,261 @@
+/* server/main.c - rotord: the HTTP job service.
+ *
+ * Start-up: settings, store (recovering accepted and running jobs into the
+ * queue), workers, HTTP.  Shutdown on SIGTERM/SIGINT: readiness turns 503
+ * and POSTs are refused, suspended connections are resumed, running tasks
+ * get --drain-timeout seconds to finish and are then cancelled (their jobs
+ * go back to accepted and run again after a restart), HTTP stops, the
+ * store closes; exit 0.  A second signal exits at once: SQLite's WAL keeps
+ * the database consistent, and result files only ever appear by rename.
+ *
+ * The signal handler only writes to a pipe; a thread turns that into the
+ * drain, so no other code runs in signal context.
+ */
+#include <errno.h>
+#include <libgen.h>
+#include <limits.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "api/job.h"
+#include "server/auth.h"
+#include "server/config.h"
+#include "server/http.h"
+#include "server/log.h"
+#include "server/queue.h"
+#include "server/store.h"
+#include "server/worker.h"
+
+/* OpenBLAS's own threads would fight the workers for the cores. */
+void openblas_set_num_threads(int num_threads);
+
+/* The handler only writes a byte to a pipe (async-signal safe); a thread
+ * reads it and wakes main.  A handler rather than sigwait because threads
+ * that libraries start before main (OpenBLAS) do not block signals. */
+static int signal_pipe[2] = {-1, -1};
+static volatile sig_atomic_t signals_seen;
+
+static pthread_mutex_t stop_lock = PTHREAD_MUTEX_INITIALIZER;
+static pthread_cond_t stop_cond = PTHREAD_COND_INITIALIZER;
+static int stop_requested;
+
+static void on_signal(int sig)
+{
+    if (signals_seen++ > 0) {
+        static const char msg[] = "rotord: second signal, exiting now\n";
+        ssize_t w = write(STDERR_FILENO, msg, sizeof msg - 1);
+        (void)w;
+        _exit(1);
+    }
+    unsigned char b = (unsigned char)sig;
+    ssize_t w = write(signal_pipe[1], &b, 1);
+    (void)w;
+}
+
+static void *signal_main(void *arg)
+{
+    (void)arg;
+    unsigned char sig;
+    for (;;) {
+        ssize_t n = read(signal_pipe[0], &sig, 1);
+        if (n == 1)
+            break;
+        if (n < 0 && errno == EINTR)
+            continue;
+        return NULL;
+    }
+    srv_log(SRV_LOG_INFO, "signal %d: draining (a second signal exits at once)", (int)sig);
+    pthread_mutex_lock(&stop_lock);
+    stop_requested = 1;
+    pthread_cond_signal(&stop_cond);
+    pthread_mutex_unlock(&stop_lock);
+    return NULL;
+}
+
+/* A path next to the binary: <bindir>/../rel, into buf; 0 if it exists. */
+static int beside_binary(const char *rel, char *buf, size_t size)
+{
+    char exe[PATH_MAX];
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (n <= 0)
+        return -1;
+    exe[n] = '\0';
+    snprintf(buf, size, "%s/../%s", dirname(exe), rel);
+    return access(buf, R_OK) == 0 ? 0 : -1;
+}
+
+typedef struct recovered {
+    srv_job_view v;
+    char *request;
+} recovered;
+
+typedef struct recover_list {
+    recovered *items;
+    int n, cap;
+} recover_list;
+
+static int collect_active(void *ctx, const srv_job_view *v, const char *request)
+{
+    recover_list *l = ctx;
+    if (l->n == l->cap) {
+        int cap = l->cap ? 2 * l->cap : 64;
+        recovered *p = realloc(l->items, (size_t)cap * sizeof *p);
+        if (p == NULL)
+            return -1;
+        l->items = p;
+        l->cap = cap;
+    }
+    recovered *it = &l->items[l->n];
+    it->v = *v;
+    it->v.error = NULL;
+    it->request = strdup(request);
+    if (it->request == NULL)
+        return -1;
+    l->n++;
+    return 0;
+}
+
+/* Accepted and running jobs go back into the queue; a running one starts
+ * again from its first task. */
+static int recover_jobs(store *st, queue *q)
+{
+    recover_list l = {0};
+    int rc = store_load_active(st, collect_active, &l), requeued = 0;
+    for (int i = 0; i < l.n; i++) {
+        recovered *it = &l.items[i];
+        api_job *job = NULL;
+        char *problem = NULL;
+        if (it->v.status == SRV_JOB_RUNNING)
+            store_requeue(st, it->v.id);
+        if (api_job_create(it->request, strlen(it->request), &job, &problem) == API_OK) {
+            if (queue_add(q, &it->v, job, 0) == 0)
+                requeued++;
+        } else {
+            srv_log(SRV_LOG_WARN, "job %s: its request no longer validates; failed",
+                    it->v.id);
+            store_finish(st, it->v.id, SRV_JOB_FAILED, srv_now_ms(),
+                         problem ? problem : "{\"status\":500,\"title\":\"Invalid request\"}");
+        }
+        free(problem);
+        free(it->request);
+    }
+    free(l.items);
+    if (requeued > 0)
+        srv_log(SRV_LOG_INFO, "recovered %d unfinished job(s)", requeued);
+    return rc == STORE_OK ? 0 : -1;
+}
+
+static void requeue_job(void *ctx, const char *id)
+{
+    if (store_requeue(ctx, id) < 0)
+        srv_log(SRV_LOG_ERROR, "job %s: cannot put back to accepted", id);
+}
+
+int main(int argc, char **argv)
+{
+    srv_config cfg;
+    char err[1024];
+    int status = 1;
+    srv_app app;
+    struct MHD_Daemon *http = NULL;
+    worker_pool *pool = NULL;
+    pthread_t sig_thread;
+    memset(&app, 0, sizeof app);
+
+    int rc = srv_config_parse(&cfg, argc, argv, err, sizeof err);
+    if (rc != 0) {
+        fputs(err, rc > 0 ? stdout : stderr);
+        if (rc < 0)
+            fputc('\n', stderr);
+        return rc > 0 ? 0 : 2;
+    }
+    srv_log_init((srv_log_level)cfg.log_level);
+    openblas_set_num_threads(1);
+
+    if (pipe(signal_pipe) != 0) {
+        srv_log(SRV_LOG_ERROR, "cannot create the signal pipe");
+        return 1;
+    }
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESTART;
+    sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGINT, &sa, NULL);
+    signal(SIGPIPE, SIG_IGN);
+    if (pthread_create(&sig_thread, NULL, signal_main, NULL) != 0) {
+        srv_log(SRV_LOG_ERROR, "cannot start the signal thread");
+        return 1;
+    }
+    pthread_detach(sig_thread);
+
+    if (cfg.token_file[0] != '\0' &&
+        srv_auth_load(cfg.token_file, &app.auth, err, sizeof err) != 0) {
+        srv_log(SRV_LOG_ERROR, "%s", err);
+        goto done;
+    }
+    char path[PATH_MAX + 64];
+    if (cfg.openapi[0] != '\0' || beside_binary("api/openapi.json", path, sizeof path) == 0) {
+        const char *p = cfg.openapi[0] != '\0' ? cfg.openapi : path;
+        if (srv_read_file(p, &app.openapi, &app.openapi_len) != 0)
+            srv_log(SRV_LOG_WARN, "cannot read %s: /openapi.json answers 404", p);
+    }
+    if (cfg.web_dir[0] != '\0')
+        app.web_dir = strdup(cfg.web_dir);
+    else if (beside_binary("clients/web/index.html", path, sizeof path) == 0)
+        app.web_dir = strdup(dirname(path));
+
+    if (store_open(cfg.data, &app.st, err, sizeof err) != STORE_OK) {
+        srv_log(SRV_LOG_ERROR, "store: %s", err);
+        goto done;
+    }
+    if (queue_create(cfg.queue_max, &app.q) != 0) {
+        srv_log(SRV_LOG_ERROR, "cannot create the job queue");
+        goto done;
+    }
+    if (recover_jobs(app.st, app.q) != 0)
+        srv_log(SRV_LOG_ERROR, "store: could not read every unfinished job");
+    app.workers = cfg.workers;
+    if (worker_pool_start(cfg.workers, app.q, app.st, &pool) != 0)
+        goto drain;
+    app.workers_up = 1;
+    int port = 0;
+    http = srv_http_start(&app, cfg.listen, cfg.http_threads, cfg.conn_timeout_s, &port);
+    if (http == NULL)
+        goto drain;
+    char host[128];
+    snprintf(host, sizeof host, "%s", cfg.listen);
+    char *colon = strrchr(host, ':');
+    if (colon != NULL)
+        *colon = '\0';
+    srv_log(SRV_LOG_INFO, "listening on http://%s:%d (data %s, %d workers, queue max %d%s)",
+            host, port, cfg.data, cfg.workers, cfg.queue_max,
+            app.auth ? ", bearer tokens required" : "");
+
+    pthread_mutex_lock(&stop_lock);
+    while (!stop_requested)
+        pthread_cond_wait(&stop_cond, &stop_lock);
+    pthread_mutex_unlock(&stop_lock);
+    status = 0;
+
+drain:
+    app.draining = 1;
+    queue_close_waits(app.q);
+    queue_drain(app.q, cfg.drain_s * 1000, requeue_job, app.st);
+    worker_pool_join(pool);
+    app.workers_up = 0;
+    srv_http_stop(http, 2000);
+    srv_log(SRV_LOG_INFO, "stopped");
+done:
+    queue_free(app.q);
+    store_close(app.st);
+    srv_auth_free(app.auth);
+    free(app.openapi);
+    free(app.web_dir);
+    return status;
+}

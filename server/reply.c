@@ -1,0 +1,124 @@
+/* server/reply.c - the reply helpers of http.h: JSON and problem+json
+ * answers (RFC 9457), every one counted and logged once. */
+#include <jansson.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "server/http.h"
+#include "server/log.h"
+#include "server/metrics.h"
+
+struct MHD_Response *srv_response_copy(const char *body, size_t len, const char *ctype)
+{
+    struct MHD_Response *resp =
+        MHD_create_response_from_buffer(len, (void *)body, MHD_RESPMEM_MUST_COPY);
+    if (resp != NULL && ctype != NULL)
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, ctype);
+    return resp;
+}
+
+struct MHD_Response *srv_response_take(char *body, size_t len, const char *ctype)
+{
+    struct MHD_Response *resp =
+        MHD_create_response_from_buffer(len, body, MHD_RESPMEM_MUST_FREE);
+    if (resp == NULL) {
+        free(body);
+        return NULL;
+    }
+    if (ctype != NULL)
+        MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, ctype);
+    return resp;
+}
+
+enum MHD_Result srv_reply_response(srv_req *r, unsigned status, struct MHD_Response *resp)
+{
+    if (resp == NULL)
+        return MHD_NO;
+    MHD_add_response_header(resp, "Cache-Control", "no-store");
+    enum MHD_Result ret = MHD_queue_response(r->conn, status, resp);
+    MHD_destroy_response(resp);
+    if (ret == MHD_YES)
+        r->status = status;
+    return ret;
+}
+
+enum MHD_Result srv_reply_json(srv_req *r, unsigned status, char *json)
+{
+    if (json == NULL)
+        return srv_reply_problem(r, 500, "out of memory");
+    return srv_reply_response(r, status, srv_response_take(json, strlen(json),
+                                                           "application/json"));
+}
+
+static const char *reason(unsigned status)
+{
+    switch (status) {
+    case 400: return "Bad Request";
+    case 401: return "Unauthorized";
+    case 403: return "Forbidden";
+    case 404: return "Not Found";
+    case 405: return "Method Not Allowed";
+    case 409: return "Conflict";
+    case 410: return "Gone";
+    case 413: return "Content Too Large";
+    case 415: return "Unsupported Media Type";
+    case 422: return "Unprocessable Content";
+    case 429: return "Too Many Requests";
+    case 500: return "Internal Server Error";
+    case 503: return "Service Unavailable";
+    default: return "Error";
+    }
+}
+
+static char *problem_json(unsigned status, const char *detail)
+{
+    const char *title = reason(status);
+    json_t *o = json_pack("{s:s, s:s, s:i, s:s}", "type", "about:blank", "title",
+                          title ? title : "Error", "status", (int)status, "detail",
+                          detail ? detail : "");
+    char *text = o != NULL ? json_dumps(o, JSON_COMPACT) : NULL;
+    json_decref(o);
+    return text;
+}
+
+enum MHD_Result srv_reply_problem_text(srv_req *r, unsigned status, char *problem)
+{
+    if (problem == NULL)
+        problem = problem_json(status, NULL);
+    if (problem == NULL)
+        return MHD_NO;
+    return srv_reply_response(r, status, srv_response_take(problem, strlen(problem),
+                                                           "application/problem+json"));
+}
+
+enum MHD_Result srv_reply_problem(srv_req *r, unsigned status, const char *detail)
+{
+    return srv_reply_problem_text(r, status, problem_json(status, detail));
+}
+
+enum MHD_Result srv_reply_busy(srv_req *r, unsigned status, int retry_after_s,
+                               const char *detail)
+{
+    char *text = problem_json(status, detail);
+    if (text == NULL)
+        return MHD_NO;
+    struct MHD_Response *resp =
+        srv_response_take(text, strlen(text), "application/problem+json");
+    if (resp == NULL)
+        return MHD_NO;
+    char ra[16];
+    snprintf(ra, sizeof ra, "%d", retry_after_s);
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_RETRY_AFTER, ra);
+    return srv_reply_response(r, status, resp);
+}
+
+const char *srv_header(srv_req *r, const char *name)
+{
+    return MHD_lookup_connection_value(r->conn, MHD_HEADER_KIND, name);
+}
+
+const char *srv_query(srv_req *r, const char *name)
+{
+    return MHD_lookup_connection_value(r->conn, MHD_GET_ARGUMENT_KIND, name);
+}

@@ -1,0 +1,251 @@
+/* server/util.c - see util.h. */
+#include "server/util.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <jansson.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/random.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+static const char *const status_names[SRV_JOB_NSTATUS] = {
+    "accepted", "running", "successful", "failed", "dismissed"};
+
+const char *srv_job_status_name(srv_job_status s)
+{
+    return (unsigned)s < SRV_JOB_NSTATUS ? status_names[s] : "unknown";
+}
+
+int srv_job_status_parse(const char *name)
+{
+    for (int i = 0; i < SRV_JOB_NSTATUS; i++)
+        if (strcmp(name, status_names[i]) == 0)
+            return i;
+    return -1;
+}
+
+int srv_job_status_active(srv_job_status s)
+{
+    return s == SRV_JOB_ACCEPTED || s == SRV_JOB_RUNNING;
+}
+
+int64_t srv_now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
+}
+
+int64_t srv_mono_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
+}
+
+void srv_time_format(int64_t ms, char *buf, size_t size)
+{
+    time_t s = (time_t)(ms / 1000);
+    struct tm tm;
+    gmtime_r(&s, &tm);
+    snprintf(buf, size, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900,
+             tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec,
+             (int)(ms % 1000));
+}
+
+int srv_random_id(char *id)
+{
+    unsigned char raw[16];
+    size_t got = 0;
+    while (got < sizeof raw) {
+        ssize_t n = getrandom(raw + got, sizeof raw - got, 0);
+        if (n < 0) {
+            if (errno == EINTR)
+                continue;
+            return -1;
+        }
+        got += (size_t)n;
+    }
+    static const char hex[] = "0123456789abcdef";
+    for (int i = 0; i < 16; i++) {
+        id[2 * i] = hex[raw[i] >> 4];
+        id[2 * i + 1] = hex[raw[i] & 15];
+    }
+    id[SRV_ID_LEN] = '\0';
+    return 0;
+}
+
+int srv_id_valid(const char *s)
+{
+    if (s == NULL)
+        return 0;
+    for (int i = 0; i < SRV_ID_LEN; i++)
+        if (!((s[i] >= '0' && s[i] <= '9') || (s[i] >= 'a' && s[i] <= 'f')))
+            return 0;
+    return s[SRV_ID_LEN] == '\0';
+}
+
+void srv_job_view_clear(srv_job_view *v)
+{
+    if (v == NULL)
+        return;
+    free(v->error);
+    memset(v, 0, sizeof *v);
+}
+
+static int set_time(json_t *o, const char *key, int64_t ms)
+{
+    if (ms <= 0)
+        return json_object_set_new(o, key, json_null());
+    char buf[40];
+    srv_time_format(ms, buf, sizeof buf);
+    return json_object_set_new(o, key, json_string(buf));
+}
+
+static json_t *link_object(const char *href, const char *rel, const char *type)
+{
+    return json_pack("{s:s, s:s, s:s}", "href", href, "rel", rel, "type", type);
+}
+
+json_t *srv_job_json_object(const srv_job_view *v)
+{
+    json_t *o = json_object();
+    json_t *links = json_array();
+    char href[96];
+    if (o == NULL || links == NULL)
+        goto fail;
+    json_object_set_new(o, "id", json_string(v->id));
+    json_object_set_new(o, "status", json_string(srv_job_status_name(v->status)));
+    json_object_set_new(o, "progress", json_integer(v->progress));
+    set_time(o, "created", v->created_ms);
+    set_time(o, "started", v->started_ms);
+    set_time(o, "finished", v->finished_ms);
+    json_object_set_new(o, "request_hash", json_string(v->request_hash));
+    json_object_set_new(o, "analysis", json_string(v->analysis));
+    if (v->status == SRV_JOB_FAILED && v->error != NULL) {
+        json_t *err = json_loads(v->error, 0, NULL);
+        json_object_set_new(o, "error", err != NULL ? err : json_string(v->error));
+    }
+    snprintf(href, sizeof href, "/v1/jobs/%s", v->id);
+    json_array_append_new(links, link_object(href, "self", "application/json"));
+    if (v->status == SRV_JOB_SUCCESSFUL || v->status == SRV_JOB_FAILED) {
+        snprintf(href, sizeof href, "/v1/jobs/%s/result", v->id);
+        json_array_append_new(links, link_object(
+            href, "http://www.opengis.net/def/rel/ogc/1.0/results",
+            v->status == SRV_JOB_SUCCESSFUL ? "application/json"
+                                            : "application/problem+json"));
+    }
+    snprintf(href, sizeof href, "/v1/jobs/%s/events", v->id);
+    json_array_append_new(links, link_object(href, "monitor", "text/event-stream"));
+    json_object_set_new(o, "links", links);
+    return o;
+fail:
+    json_decref(o);
+    json_decref(links);
+    return NULL;
+}
+
+char *srv_job_json(const srv_job_view *v, int cached)
+{
+    json_t *o = srv_job_json_object(v);
+    if (o == NULL)
+        return NULL;
+    if (cached)
+        json_object_set_new(o, "cached", json_true());
+    char *text = json_dumps(o, JSON_COMPACT);
+    json_decref(o);
+    return text;
+}
+
+void srv_etag(const char *body, size_t len, char *etag, size_t size)
+{
+    uint64_t h = 1469598103934665603ULL;
+    for (size_t i = 0; i < len; i++) {
+        h ^= (unsigned char)body[i];
+        h *= 1099511628211ULL;
+    }
+    snprintf(etag, size, "\"%016llx\"", (unsigned long long)h);
+}
+
+int srv_read_file(const char *path, char **text, size_t *len)
+{
+    int err = 0;
+    char *buf = NULL;
+    struct stat st;
+    int fd = open(path, O_RDONLY | O_CLOEXEC);
+    if (fd < 0)
+        return -errno;
+    if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        err = -EINVAL;
+        goto fail;
+    }
+    buf = malloc((size_t)st.st_size + 1);
+    if (buf == NULL) {
+        err = -ENOMEM;
+        goto fail;
+    }
+    size_t got = 0;
+    while (got < (size_t)st.st_size) {
+        ssize_t n = read(fd, buf + got, (size_t)st.st_size - got);
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n <= 0) {
+            err = n < 0 ? -errno : -EIO;
+            goto fail;
+        }
+        got += (size_t)n;
+    }
+    buf[got] = '\0';
+    close(fd);
+    *text = buf;
+    if (len != NULL)
+        *len = got;
+    return 0;
+fail:
+    free(buf);
+    close(fd);
+    return err;
+}
+
+void srv_buf_printf(srv_buf *b, const char *fmt, ...)
+{
+    if (b->failed)
+        return;
+    for (;;) {
+        size_t room = b->cap - b->len;
+        va_list ap;
+        va_start(ap, fmt);
+        int n = b->p != NULL ? vsnprintf(b->p + b->len, room, fmt, ap) : -2;
+        va_end(ap);
+        if (n == -1) {
+            b->failed = 1;
+            return;
+        }
+        if (n >= 0 && (size_t)n < room) {
+            b->len += (size_t)n;
+            return;
+        }
+        size_t need = b->len + (n > 0 ? (size_t)n : 0) + 1;
+        size_t cap = b->cap ? b->cap * 2 : 1024;
+        while (cap < need)
+            cap *= 2;
+        char *p = realloc(b->p, cap);
+        if (p == NULL) {
+            b->failed = 1;
+            return;
+        }
+        b->p = p;
+        b->cap = cap;
+    }
+}
+
+void srv_buf_free(srv_buf *b)
+{
+    free(b->p);
+    memset(b, 0, sizeof *b);
+}
