@@ -48,7 +48,10 @@ api_status api_job_create(const char *text, size_t len, api_job **job, char **pr
     if (!norm) {
         if (e.oom)
             goto fail;
-        *problem = api_problem_invalid("the request has invalid fields", &e);
+        char detail[64];
+        size_t n = api_errors_count(&e);
+        snprintf(detail, sizeof detail, "%zu invalid field%s", n, n == 1 ? "" : "s");
+        *problem = api_problem_invalid(detail, &e);
         st = *problem ? API_EINVALID : API_ENOMEM;
         goto fail;
     }
