@@ -50,9 +50,13 @@ $(BUILD)/rotor: $(BUILD)/obj/cli/rotor.o $(BUILD)/librotorapi.a $(BUILD)/libroto
 $(BUILD)/rotord: $(BUILD)/obj/server/main.o $(BUILD)/librotorsrv.a $(BUILD)/librotorapi.a $(BUILD)/librotorcore.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(SRV_LIBS) $(API_LIBS) $(MATH_LIBS)
 
-$(BUILD)/tests/%: $(BUILD)/obj/tests/unit/%.o $(if $(SRV_OBJ),$(BUILD)/librotorsrv.a) $(BUILD)/librotorapi.a $(BUILD)/librotorcore.a
+# tests/unit/test_srv_*.c also link the server library
+$(BUILD)/tests/test_srv_%: $(BUILD)/obj/tests/unit/test_srv_%.o $(BUILD)/librotorsrv.a $(BUILD)/librotorapi.a $(BUILD)/librotorcore.a
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) -o $@ $^ -lcmocka $(if $(SRV_OBJ),$(SRV_LIBS)) $(API_LIBS) $(MATH_LIBS)
+	$(CC) $(LDFLAGS) -o $@ $^ -lcmocka $(SRV_LIBS) $(API_LIBS) $(MATH_LIBS)
+$(BUILD)/tests/%: $(BUILD)/obj/tests/unit/%.o $(BUILD)/librotorapi.a $(BUILD)/librotorcore.a
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) -o $@ $^ -lcmocka $(API_LIBS) $(MATH_LIBS)
 
 # The README's test command: unit tests (cmocka), then end-to-end tests.
 test: deps

@@ -1,0 +1,190 @@
+/* Element matrices against the printed eqs. (2)-(4), symmetry, skew G with
+ * the paper's pattern, and rigid-body motions (issue 2, test 1). */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include "core/internal.h"
+
+#include <math.h>
+
+static const double RHO = 7850, E = 2.07e11, R = 0.025, RI = 0.01, L = 0.08;
+
+/* eq. (2) as printed, without the factor rho pi (R^2 - r^2) l / 420 */
+static void printed_MT(double l, double P[64])
+{
+    const double v[64] = {
+        156, 0, 0, 22 * l, 54, 0, 0, -13 * l,
+        0, 156, -22 * l, 0, 0, 54, 13 * l, 0,
+        0, -22 * l, 4 * l * l, 0, 0, -13 * l, -3 * l * l, 0,
+        22 * l, 0, 0, 4 * l * l, 13 * l, 0, 0, -3 * l * l,
+        54, 0, 0, 13 * l, 156, 0, 0, -22 * l,
+        0, 54, -13 * l, 0, 0, 156, 22 * l, 0,
+        0, 13 * l, -3 * l * l, 0, 0, 22 * l, 4 * l * l, 0,
+        -13 * l, 0, 0, -3 * l * l, -22 * l, 0, 0, 4 * l * l};
+    for (int i = 0; i < 64; i++)
+        P[i] = v[i];
+}
+
+/* eq. (3) as printed, without rho pi (R^4 - r^4) / (120 l) */
+static void printed_MR(double l, double P[64])
+{
+    const double v[64] = {
+        36, 0, 0, 3 * l, -36, 0, 0, 3 * l,
+        0, 36, -3 * l, 0, 0, -36, -3 * l, 0,
+        0, -3 * l, 4 * l * l, 0, 0, 3 * l, -l * l, 0,
+        3 * l, 0, 0, 4 * l * l, -3 * l, 0, 0, -l * l,
+        -36, 0, 0, -3 * l, 36, 0, 0, -3 * l,
+        0, -36, 3 * l, 0, 0, 36, 3 * l, 0,
+        0, -3 * l, -l * l, 0, 0, 3 * l, 4 * l * l, 0,
+        3 * l, 0, 0, -l * l, -3 * l, 0, 0, 4 * l * l};
+    for (int i = 0; i < 64; i++)
+        P[i] = v[i];
+}
+
+/* eq. (4) as printed, without E pi (R^4 - r^4) / (4 l^3) */
+static void printed_K(double l, double P[64])
+{
+    const double v[64] = {
+        12, 0, 0, 6 * l, -12, 0, 0, 6 * l,
+        0, 12, -6 * l, 0, 0, -12, -6 * l, 0,
+        0, -6 * l, 4 * l * l, 0, 0, 6 * l, 2 * l * l, 0,
+        6 * l, 0, 0, 4 * l * l, -6 * l, 0, 0, 2 * l * l,
+        -12, 0, 0, -6 * l, 12, 0, 0, -6 * l,
+        0, -12, 6 * l, 0, 0, 12, 6 * l, 0,
+        0, -6 * l, 2 * l * l, 0, 0, 6 * l, 4 * l * l, 0,
+        6 * l, 0, 0, 2 * l * l, -6 * l, 0, 0, 4 * l * l};
+    for (int i = 0; i < 64; i++)
+        P[i] = v[i];
+}
+
+/* Entry by entry, relative to the largest entry: the quadrature is exact,
+ * so 1e-12 leaves room for rounding only. */
+static void assert_matrix_equal(const double *A, const double *B, double tol_rel)
+{
+    double big = 0;
+    for (int i = 0; i < 64; i++)
+        big = fmax(big, fabs(B[i]));
+    for (int i = 0; i < 64; i++) {
+        if (fabs(A[i] - B[i]) > tol_rel * big)
+            fail_msg("entry (%d,%d): %.12g vs printed %.12g", i / 8, i % 8, A[i], B[i]);
+    }
+}
+
+static void test_mass_translational_matches_eq2(void **state)
+{
+    (void)state;
+    double M[64], P[64];
+    beam_mass_translational(RHO, R, RI, L, M);
+    printed_MT(L, P);
+    double f = RHO * M_PI * (R * R - RI * RI) * L / 420;
+    for (int i = 0; i < 64; i++)
+        P[i] *= f;
+    assert_matrix_equal(M, P, 1e-12);
+}
+
+static void test_mass_rotary_matches_eq3(void **state)
+{
+    (void)state;
+    double M[64], P[64];
+    beam_mass_rotary(RHO, R, RI, L, M);
+    printed_MR(L, P);
+    double f = RHO * M_PI * (pow(R, 4) - pow(RI, 4)) / (120 * L);
+    for (int i = 0; i < 64; i++)
+        P[i] *= f;
+    assert_matrix_equal(M, P, 1e-12);
+}
+
+static void test_stiffness_matches_eq4(void **state)
+{
+    (void)state;
+    double K[64], P[64];
+    beam_stiffness(E, R, RI, L, K);
+    printed_K(L, P);
+    double f = E * M_PI * (pow(R, 4) - pow(RI, 4)) / (4 * pow(L, 3));
+    for (int i = 0; i < 64; i++)
+        P[i] *= f;
+    assert_matrix_equal(K, P, 1e-12);
+}
+
+static void test_symmetry_and_skew(void **state)
+{
+    (void)state;
+    double M[64], K[64], G[64];
+    beam_mass_translational(RHO, R, RI, L, M);
+    beam_stiffness(E, R, RI, L, K);
+    beam_gyroscopic(RHO, R, RI, L, G);
+    for (int i = 0; i < 8; i++)
+        for (int j = 0; j < 8; j++) {
+            assert_true(fabs(M[8 * i + j] - M[8 * j + i]) <= 1e-12 * fabs(M[0]));
+            assert_true(fabs(K[8 * i + j] - K[8 * j + i]) <= 1e-12 * fabs(K[0]));
+            assert_true(fabs(G[8 * i + j] + G[8 * j + i]) <= 1e-12 * fabs(G[1]));
+        }
+}
+
+/* The corrected eq. (5): derived from G = rho Ip int(N_tx^T N_ty - N_ty^T N_tx)
+ * (MODEL.md s2), written out by hand here.  Same 36 / 3l / 4l^2 / l^2
+ * pattern and factor rho pi (R^4-r^4)/(60 l) as the paper, skew-symmetric,
+ * +4l^2 at (tx_a, ty_a) like the rigid disk's +Ip; the paper's rows are
+ * sign-inconsistent (its row 1 is the negative of this one, its row 3 is
+ * not). */
+static void test_gyroscopic_matches_corrected_eq5(void **state)
+{
+    (void)state;
+    double G[64], P[64], l = L;
+    beam_gyroscopic(RHO, R, RI, L, G);
+    const double v[64] = {
+        0, 36, -3 * l, 0, 0, -36, -3 * l, 0,
+        -36, 0, 0, -3 * l, 36, 0, 0, -3 * l,
+        3 * l, 0, 0, 4 * l * l, -3 * l, 0, 0, -l * l,
+        0, 3 * l, -4 * l * l, 0, 0, -3 * l, l * l, 0,
+        0, -36, 3 * l, 0, 0, 36, 3 * l, 0,
+        36, 0, 0, 3 * l, -36, 0, 0, 3 * l,
+        3 * l, 0, 0, -l * l, -3 * l, 0, 0, 4 * l * l,
+        0, 3 * l, l * l, 0, 0, -3 * l, -4 * l * l, 0};
+    double f = RHO * M_PI * (pow(R, 4) - pow(RI, 4)) / (60 * L);
+    for (int i = 0; i < 64; i++)
+        P[i] = v[i] * f;
+    assert_matrix_equal(G, P, 1e-12);
+}
+
+/* Rigid translation and rigid tilt give no elastic force: K u = 0. */
+static void test_rigid_body_no_force(void **state)
+{
+    (void)state;
+    double K[64];
+    beam_stiffness(E, R, RI, L, K);
+    double tx[8] = {1, 0, 0, 0, 1, 0, 0, 0};
+    double ty[8] = {0, 1, 0, 0, 0, 1, 0, 0};
+    /* rigid rotation about the origin: x = th z, ty = th; y = -th z, tx = th */
+    double rx[8] = {0, 0, 0, 1, L, 0, 0, 1};
+    double ry[8] = {0, 0, 1, 0, 0, -L, 1, 0};
+    double *us[4] = {tx, ty, rx, ry};
+    for (int k = 0; k < 4; k++)
+        for (int i = 0; i < 8; i++) {
+            double s = 0;
+            for (int j = 0; j < 8; j++)
+                s += K[8 * i + j] * us[k][j];
+            assert_true(fabs(s) <= 1e-9 * fabs(K[0]));
+        }
+    /* and a bending shape does produce a force (the test can fail) */
+    double bend[8] = {0, 0, 0, 1, 0, 0, 0, -1};
+    double s = 0;
+    for (int j = 0; j < 8; j++)
+        s += K[3 * 8 + j] * bend[j];
+    assert_true(fabs(s) > 1e-3 * fabs(K[3 * 8 + 3]));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_mass_translational_matches_eq2),
+        cmocka_unit_test(test_mass_rotary_matches_eq3),
+        cmocka_unit_test(test_stiffness_matches_eq4),
+        cmocka_unit_test(test_symmetry_and_skew),
+        cmocka_unit_test(test_gyroscopic_matches_corrected_eq5),
+        cmocka_unit_test(test_rigid_body_no_force),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,413 @@
+/* Time integration against what cannot lie (issue 2 tests 4, 5, 6c, 8, 9b):
+ * the frequency-domain linear response, energy conservation, dt
+ * convergence, the varying-compliance order, maneuver offsets, and rest. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include "core/internal.h"
+
+#include <complex.h>
+#include <lapacke.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* The paper's shaft and disks on isotropic linear bearings (2e7 N/m). */
+static void linear_rotor(rotor_model *m)
+{
+    rotor_model_paper(m);
+    for (int b = 0; b < 2; b++) {
+        rotor_bearing *br = &m->bearings[b];
+        br->type = ROTOR_BEARING_LINEAR;
+        br->kxx = br->kyy = 2e7;
+        br->kxy = br->kyx = 0;
+        br->cxx = br->cyy = 0;
+    }
+}
+
+static rotor_system *make(const rotor_model *m)
+{
+    rotor_system *s = NULL;
+    rotor_error err;
+    if (rotor_system_create(m, &s, &err) != ROTOR_OK)
+        fail_msg("rotor_system_create: %s", err.msg);
+    return s;
+}
+
+static void run(const rotor_system *s, const rotor_run *r, const rotor_state *init,
+                rotor_response *out)
+{
+    rotor_error err;
+    if (rotor_response_run(s, r, init, out, NULL, NULL, NULL, &err) != ROTOR_OK)
+        fail_msg("rotor_response_run: %s", err.msg);
+}
+
+/* x(t) = Re(X e^{i W t}) over whole revolutions: X = 2/N sum x_n e^{-i W t_n} */
+static double complex phasor(const double *x, int n, double dt, double t0, double W)
+{
+    double complex s = 0;
+    for (int k = 0; k < n; k++)
+        s += x[k] * cexp(-I * W * (t0 + k * dt));
+    return 2.0 * s / n;
+}
+
+/* Test 4: Newmark steady state = (K - W^2 M + i W (C + W G)) X = F within
+ * 0.5% in amplitude and phase (as one complex relative error) at three
+ * speeds, one at the resonance peak.  The 256 steps/rev period error,
+ * (W dt)^2/12 = 5e-5, is far inside that. */
+static void test_linear_response_matches_frequency_domain(void **state)
+{
+    (void)state;
+    rotor_model m;
+    linear_rotor(&m);
+    m.g = 0;
+    m.disks[1].phase = 1.0;   /* a second phase, so phases are tested too */
+    rotor_system *s = make(&m);
+    int n = s->n, d1 = rotor_dof_node(s, 2);
+    double *Xr = malloc(sizeof *Xr * n), *Xi = malloc(sizeof *Xi * n);
+    /* the peak of disk 1's response: fine frequency-domain sweep */
+    double peak = 0, amp = 0;
+    rotor_error err;
+    for (double W = 300; W <= 1200; W += 0.5) {
+        assert_int_equal(rotor_unbalance_response(s, W, Xr, Xi, &err), ROTOR_OK);
+        double a = hypot(Xr[d1], Xi[d1]);
+        if (a > amp) {
+            amp = a;
+            peak = W;
+        }
+    }
+    double speeds[3] = {300, peak, 2400};
+    for (int k = 0; k < 3; k++) {
+        rotor_run r;
+        rotor_run_defaults(s, speeds[k], &r);
+        r.n_out = 2;
+        r.out_dof[0] = d1;
+        r.out_dof[1] = rotor_dof_node(s, 4);
+        rotor_response out;
+        run(s, &r, NULL, &out);
+        assert_int_equal(rotor_unbalance_response(s, speeds[k], Xr, Xi, &err), ROTOR_OK);
+        for (int o = 0; o < 2; o++) {
+            int dof = r.out_dof[o];
+            double complex xn = phasor(out.x[o], out.n_samples, out.dt, out.t0, speeds[k]);
+            double complex yn = phasor(out.y[o], out.n_samples, out.dt, out.t0, speeds[k]);
+            double complex xf = Xr[dof] + I * Xi[dof], yf = Xr[dof + 1] + I * Xi[dof + 1];
+            double ex = cabs(xn - xf) / cabs(xf), ey = cabs(yn - yf) / cabs(yf);
+            if (ex > 5e-3 || ey > 5e-3)
+                fail_msg("speed %g node %d: relative phasor error x %.3g y %.3g", speeds[k],
+                         o, ex, ey);
+        }
+        rotor_response_free(&out);
+    }
+    free(Xr);
+    free(Xi);
+    rotor_system_free(s);
+}
+
+static double energy(const rotor_system *s, const double *x, const double *v)
+{
+    int n = s->n;
+    double *t = malloc(sizeof *t * n), e = 0;
+    dense_matvec(s->M, n, n, v, t);
+    for (int i = 0; i < n; i++)
+        e += 0.5 * v[i] * t[i];
+    dense_matvec(s->K, n, n, x, t);
+    for (int i = 0; i < n; i++)
+        e += 0.5 * x[i] * t[i];
+    free(t);
+    return e;
+}
+
+/* Test 5a: average acceleration conserves the energy of an undamped linear
+ * system exactly (gyroscopic forces do no work), so over 1000 periods of
+ * the first mode only rounding may show: 1e-9 relative. */
+static void test_undamped_energy_conserved(void **state)
+{
+    (void)state;
+    rotor_model m;
+    linear_rotor(&m);
+    m.g = 0;
+    m.damping = ROTOR_DAMPING_ALPHA_BETA;
+    m.alpha = m.beta = 0;
+    rotor_system *s = make(&m);
+    int n = s->n;
+    const double *f;
+    rotor_system_natural_frequencies(s, &f);
+    double W = 2400;
+    rotor_run r;
+    rotor_run_defaults(s, W, &r);
+    r.unbalance = 0;
+    r.solver.steps_per_rev = 64;
+    r.solver.record_revs = 1;
+    r.solver.transient_revs = (int)ceil(1000 * W / f[0]);   /* 1000 periods of mode 1 */
+    double *x0 = calloc(n, sizeof *x0), *v0 = calloc(n, sizeof *v0);
+    x0[rotor_dof_node(s, 2)] = 1e-5;
+    x0[rotor_dof_node(s, 4) + 1] = -5e-6;
+    v0[rotor_dof_node(s, 3) + 2] = 1e-3;
+    rotor_state init = {.x = x0, .v = v0};
+    rotor_response out;
+    run(s, &r, &init, &out);
+    double e0 = energy(s, x0, v0), e1 = energy(s, out.x_end, out.v_end);
+    if (fabs(e1 - e0) > 1e-9 * e0)
+        fail_msg("energy drift %.3g relative over %ld steps", (e1 - e0) / e0, out.steps);
+    /* and it did move: the test would see a wrong integrator */
+    assert_true(fabs(out.x_end[rotor_dof_node(s, 2)] - x0[rotor_dof_node(s, 2)]) > 1e-8);
+    rotor_response_free(&out);
+    free(x0);
+    free(v0);
+    rotor_system_free(s);
+}
+
+static void p2p(const double *x, int n, double *out)
+{
+    double lo = INFINITY, hi = -INFINITY;
+    for (int i = 0; i < n; i++) {
+        lo = fmin(lo, x[i]);
+        hi = fmax(hi, x[i]);
+    }
+    *out = hi - lo;
+}
+
+/* Test 5b: halving dt changes the nonlinear (rub, pitch G = 5) orbit's
+ * peak-to-peak by less than 1% at the default 256 steps/rev. */
+static void test_halving_dt_converged(void **state)
+{
+    (void)state;
+    rotor_model m;
+    rotor_model_paper(&m);
+    m.disks[0].rub_on = m.disks[1].rub_on = 1;
+    rotor_system *s = make(&m);
+    double px[2], py[2];
+    for (int k = 0; k < 2; k++) {
+        rotor_run r;
+        rotor_run_defaults(s, 2400, &r);
+        r.maneuver.attitude = ROTOR_ATTITUDE_PITCH;
+        r.maneuver.G = 5;
+        r.solver.steps_per_rev = 256 << k;
+        rotor_response out;
+        run(s, &r, NULL, &out);
+        p2p(out.x[0], out.n_samples, &px[k]);
+        p2p(out.y[0], out.n_samples, &py[k]);
+        rotor_response_free(&out);
+    }
+    if (fabs(px[1] - px[0]) > 0.01 * px[1] || fabs(py[1] - py[0]) > 0.01 * py[1])
+        fail_msg("p2p x %.6g -> %.6g, y %.6g -> %.6g", px[0], px[1], py[0], py[1]);
+    rotor_system_free(s);
+}
+
+/* Test 6c: without unbalance the only forcing is the bearings' varying
+ * compliance, at order N_b r_i / (R_o + r_i) = 401/80; it is the largest
+ * peak of the disk's y spectrum, within one bin. */
+static void test_varying_compliance_order_in_spectrum(void **state)
+{
+    (void)state;
+    rotor_model m;
+    rotor_model_paper(&m);
+    m.disks[0].e = m.disks[1].e = 0;
+    rotor_system *s = make(&m);
+    rotor_run r;
+    rotor_run_defaults(s, 2400, &r);
+    r.solver.transient_revs = 100;
+    rotor_response out;
+    run(s, &r, NULL, &out);
+    rotor_spectrum sp;
+    rotor_error err;
+    assert_int_equal(rotor_spectrum_compute(out.y[0], out.n_samples, out.dt, 2400, &sp, &err),
+                     ROTOR_OK);
+    double order = 13 * 0.0401 / (0.0639 + 0.0401), bin = 1.0 / r.solver.record_revs;
+    assert_true(sp.n_peaks > 0);
+    if (fabs(sp.peaks[0].order - order) > bin)
+        fail_msg("largest peak at order %.4f, expected %.4f", sp.peaks[0].order, order);
+    rotor_spectrum_free(&sp);
+    rotor_response_free(&out);
+    rotor_system_free(s);
+}
+
+/* The loads of MODEL.md s7 by hand for each attitude, on each lumped mass
+ * (disks and rings) and each disk's tilt rows. */
+static void test_maneuver_load_vector_by_hand(void **state)
+{
+    (void)state;
+    rotor_model m;
+    rotor_model_paper(&m);
+    rotor_system *s = make(&m);
+    int n = s->n;
+    double G = 5, g = 10, v = 200, W = 2400, rate = G * g / v;
+    double *f = calloc(n, sizeof *f);
+    const rotor_attitude att[3] = {ROTOR_ATTITUDE_PITCH, ROTOR_ATTITUDE_YAW, ROTOR_ATTITUDE_ROLL};
+    for (int a = 0; a < 3; a++) {
+        for (int sense = -1; sense <= 1; sense += 2) {
+            memset(f, 0, sizeof *f * n);
+            rotor_maneuver mv = {.attitude = att[a], .G = G, .v = v, .sense = sense};
+            maneuver_loads(s, &mv, W, f, NULL, NULL);
+            struct { int dof; double mass, Ip; } lm[4] = {
+                {rotor_dof_node(s, 2), 20, 0.07}, {rotor_dof_node(s, 4), 20, 0.07},
+                {rotor_dof_ring(s, 0), 4, 0}, {rotor_dof_ring(s, 1), 4, 0}};
+            for (int k = 0; k < 4; k++) {
+                double fx = 0, fy = 0, mx = 0, my = 0;
+                if (att[a] == ROTOR_ATTITUDE_PITCH) {
+                    double wx = -sense * rate;          /* pull-up: nose up */
+                    fy = lm[k].mass * wx * v;           /* = -m G g for a pull-up */
+                    my = lm[k].Ip * W * wx;
+                } else if (att[a] == ROTOR_ATTITUDE_YAW) {
+                    double wy = sense * rate;
+                    fx = -lm[k].mass * wy * v;
+                    mx = -lm[k].Ip * W * wy;
+                } else {
+                    double wz = sense * rate;
+                    fx = 2 * lm[k].mass * wz * v;       /* eq. (25) as printed */
+                }
+                int d = lm[k].dof;
+                assert_true(fabs(f[d] - fx) < 1e-9 * (fabs(fx) + 1));
+                assert_true(fabs(f[d + 1] - fy) < 1e-9 * (fabs(fy) + 1));
+                if (k < 2) {
+                    assert_true(fabs(f[d + 2] - mx) < 1e-9 * (fabs(mx) + 1));
+                    assert_true(fabs(f[d + 3] - my) < 1e-9 * (fabs(my) + 1));
+                }
+            }
+            if (att[a] == ROTOR_ATTITUDE_PITCH && sense == 1)
+                assert_true(f[rotor_dof_node(s, 2) + 1] < 0);   /* adds to gravity */
+        }
+    }
+    free(f);
+    rotor_system_free(s);
+}
+
+/* Test 8: the steady offset of disk 1 under G equals the linear static
+ * solve (K + K_B) x = f_a with the s7 loads written out here; pitch moves
+ * y, yaw and roll move x; G = 0 equals attitude none. */
+static void test_maneuver_static_offsets(void **state)
+{
+    (void)state;
+    rotor_model m;
+    linear_rotor(&m);          /* G is in units of g: gravity stays on */
+    m.zeta1 = m.zeta2 = 0.1;   /* transients gone in the 300 revolutions */
+    m.disks[0].e = m.disks[1].e = 0;
+    rotor_system *s = make(&m);
+    int n = s->n, d1 = rotor_dof_node(s, 2), d2 = rotor_dof_node(s, 4);
+    double G = 5, g = 10, v = 200, W = 2400, rate = G * g / v;
+    const rotor_attitude att[3] = {ROTOR_ATTITUDE_PITCH, ROTOR_ATTITUDE_YAW, ROTOR_ATTITUDE_ROLL};
+    for (int a = 0; a < 3; a++) {
+        double *K = malloc(sizeof *K * n * n), *f = calloc(n, sizeof *f);
+        lapack_int *ipiv = malloc(sizeof *ipiv * n);
+        memcpy(K, s->K, sizeof *K * n * n);
+        int dd[2] = {d1, d2};
+        for (int k = 0; k < 2; k++) {
+            int d = dd[k];
+            f[d + 1] -= 20 * g;   /* the disks' weight (eq. 29) */
+            if (att[a] == ROTOR_ATTITUDE_PITCH) {
+                f[d + 1] += -20 * G * g;
+                f[d + 3] = 0.07 * W * (-rate);
+                K[(d + 1) * n + d + 1] -= 20 * rate * rate;
+            } else if (att[a] == ROTOR_ATTITUDE_YAW) {
+                f[d] = -20 * G * g;
+                f[d + 2] = -0.07 * W * rate;
+                K[d * n + d] -= 20 * rate * rate;
+            } else {
+                f[d] = 2 * 20 * G * g;
+                K[d * n + d] -= 20 * rate * rate;
+                K[(d + 1) * n + d + 1] -= 20 * rate * rate;
+            }
+        }
+        assert_int_equal(LAPACKE_dgesv(LAPACK_ROW_MAJOR, n, 1, K, n, ipiv, f, 1), 0);
+        rotor_run r;
+        rotor_run_defaults(s, W, &r);
+        r.maneuver.attitude = att[a];
+        r.maneuver.G = G;
+        r.solver.record_revs = 8;
+        rotor_response out;
+        run(s, &r, NULL, &out);
+        const double *xs = rotor_system_static(s);
+        double dx = out.x_end[d1] - xs[d1], dy = out.x_end[d1 + 1] - xs[d1 + 1];
+        double ex = f[d1] - xs[d1], ey = f[d1 + 1] - xs[d1 + 1];
+        double err = hypot(dx - ex, dy - ey) / hypot(ex, ey);
+        if (err > 1e-4)
+            fail_msg("attitude %d: offset (%.6g, %.6g), static solve (%.6g, %.6g)", a, dx, dy,
+                     ex, ey);
+        /* the frame's gyroscopic moment on the disks tilts them a little
+         * in the other plane: dominant, not only, direction */
+        if (att[a] == ROTOR_ATTITUDE_PITCH)
+            assert_true(fabs(dy) > 10 * fabs(dx));
+        else
+            assert_true(fabs(dx) > 10 * fabs(dy));
+        rotor_response_free(&out);
+        free(K);
+        free(f);
+        free(ipiv);
+    }
+    rotor_system_free(s);
+}
+
+static void test_zero_G_equals_no_attitude(void **state)
+{
+    (void)state;
+    rotor_model m;
+    rotor_model_paper(&m);
+    m.disks[0].rub_on = 1;
+    rotor_system *s = make(&m);
+    rotor_response out[2];
+    for (int k = 0; k < 2; k++) {
+        rotor_run r;
+        rotor_run_defaults(s, 1500, &r);
+        r.solver.transient_revs = 10;
+        r.solver.record_revs = 4;
+        r.maneuver.attitude = k == 0 ? ROTOR_ATTITUDE_NONE : ROTOR_ATTITUDE_PITCH;
+        r.maneuver.G = 0;
+        run(s, &r, NULL, &out[k]);
+    }
+    assert_memory_equal(out[0].x_end, out[1].x_end, sizeof(double) * s->n);
+    assert_memory_equal(out[0].y[0], out[1].y[0], sizeof(double) * out[0].n_samples);
+    rotor_response_free(&out[0]);
+    rotor_response_free(&out[1]);
+    rotor_system_free(s);
+}
+
+/* Test 9b: started at the static equilibrium with no unbalance, the rotor
+ * stays there.  With the bearings linearised it stays to rounding; with
+ * the Hertz contacts the rotating cage's varying compliance shakes it by
+ * nanometres, well under 1% of the static sag. */
+static void test_rest_stays_at_rest(void **state)
+{
+    (void)state;
+    rotor_model m;
+    rotor_model_paper(&m);
+    m.disks[0].e = m.disks[1].e = 0;
+    rotor_system *s = make(&m);
+    const double *xs = rotor_system_static(s);
+    int d1 = rotor_dof_node(s, 2);
+    double sag = fabs(xs[d1 + 1]);
+    for (int lin = 1; lin >= 0; lin--) {
+        rotor_run r;
+        rotor_run_defaults(s, 2400, &r);
+        r.unbalance = 0;
+        r.linear_bearings = lin;
+        r.solver.transient_revs = 0;
+        r.solver.record_revs = 32;
+        rotor_response out;
+        run(s, &r, NULL, &out);
+        double worst = 0;
+        for (int k = 0; k < out.n_samples; k++)
+            worst = fmax(worst, hypot(out.x[0][k] - xs[d1], out.y[0][k] - xs[d1 + 1]));
+        double lim = lin ? 1e-9 * sag : 1e-2 * sag;
+        if (worst > lim)
+            fail_msg("linear_bearings=%d: moved %.3g m from rest (limit %.3g m)", lin, worst, lim);
+        rotor_response_free(&out);
+    }
+    rotor_system_free(s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_linear_response_matches_frequency_domain),
+        cmocka_unit_test(test_undamped_energy_conserved),
+        cmocka_unit_test(test_halving_dt_converged),
+        cmocka_unit_test(test_varying_compliance_order_in_spectrum),
+        cmocka_unit_test(test_maneuver_load_vector_by_hand),
+        cmocka_unit_test(test_maneuver_static_offsets),
+        cmocka_unit_test(test_zero_G_equals_no_attitude),
+        cmocka_unit_test(test_rest_stays_at_rest),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

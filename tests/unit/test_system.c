@@ -1,0 +1,217 @@
+/* The assembled system: analytic beams (issue 2 test 2), the static
+ * equilibrium (test 9), Rayleigh damping (MODEL.md s3). */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include "core/internal.h"
+
+#include <lapacke.h>
+#include <stdio.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const double E = 2.07e11, RHO = 7850, RAD = 0.02, LEN = 1.0;
+
+/* A uniform steel beam of n elements on two stiff linear supports at its
+ * ends (pinned-pinned), no disks, no damping. */
+static void pinned_beam(rotor_model *m, int n)
+{
+    memset(m, 0, sizeof *m);
+    m->E = E;
+    m->rho = RHO;
+    m->n_elements = n;
+    for (int i = 0; i < n; i++)
+        m->elements[i] = (rotor_element){.L = LEN / n, .R = RAD, .r = 0};
+    m->n_bearings = 2;
+    for (int b = 0; b < 2; b++) {
+        rotor_bearing *br = &m->bearings[b];
+        snprintf(br->name, sizeof br->name, "bearing%d", b + 1);
+        br->node = b == 0 ? 1 : n + 1;
+        br->type = ROTOR_BEARING_LINEAR;
+        br->kxx = br->kyy = 1e13;   /* 1e7 x the beam's 48 EI / L^3 */
+    }
+    m->damping = ROTOR_DAMPING_ALPHA_BETA;
+    m->g = 10;
+}
+
+static double rel(double a, double b) { return fabs(a - b) / fabs(b); }
+
+/* Euler-Bernoulli: w1 = pi^2 sqrt(EI / (rho A L^4)).  The Rayleigh beam's
+ * rotary inertia lowers it by about (pi r_g / L)^2 / 2 = 5e-4 here, so
+ * 0.5% tests the element, not the theory gap. */
+static void test_pinned_beam_frequency_and_deflection(void **state)
+{
+    (void)state;
+    rotor_model m;
+    pinned_beam(&m, 16);
+    double Ia = M_PI * pow(RAD, 4) / 4, A = M_PI * RAD * RAD;
+    /* a 100 kg point mass at mid-span without shaft gravity: P L^3 / 48 EI */
+    m.n_disks = 1;
+    m.disks[0] = (rotor_disk){.name = "disk1", .node = 9, .m = 100};
+    rotor_system *s;
+    rotor_error err;
+    assert_int_equal(rotor_system_create(&m, &s, &err), ROTOR_OK);
+    double y = rotor_system_static(s)[rotor_dof_node(s, 9) + 1];
+    double expect = -(100 * 10) * pow(LEN, 3) / (48 * E * Ia);
+    if (rel(y, expect) > 5e-3)
+        fail_msg("mid-span deflection %.6g m, analytic %.6g m", y, expect);
+    rotor_system_free(s);
+
+    /* uniform self-weight: 5 w L^4 / 384 EI; and the free frequency */
+    m.n_disks = 0;
+    m.shaft_gravity = 1;
+    assert_int_equal(rotor_system_create(&m, &s, &err), ROTOR_OK);
+    y = rotor_system_static(s)[rotor_dof_node(s, 9) + 1];
+    expect = -5 * (RHO * A * 10) * pow(LEN, 4) / (384 * E * Ia);
+    if (rel(y, expect) > 5e-3)
+        fail_msg("self-weight deflection %.6g m, analytic %.6g m", y, expect);
+    const double *f;
+    int nf = rotor_system_natural_frequencies(s, &f);
+    assert_true(nf >= 2);
+    double w1 = M_PI * M_PI * sqrt(E * Ia / (RHO * A * pow(LEN, 4)));
+    if (rel(f[0], w1) > 5e-3)
+        fail_msg("first frequency %.6g rad/s, analytic %.6g rad/s", f[0], w1);
+    /* second: 4 w1 */
+    if (rel(f[1], 4 * w1) > 5e-3)
+        fail_msg("second frequency %.6g rad/s, analytic %.6g rad/s", f[1], 4 * w1);
+    rotor_system_free(s);
+}
+
+/* A clamped-free beam assembled from the element matrices (one bending
+ * plane, clamped DOF removed): tip deflection P L^3 / 3EI and
+ * w1 = 1.8751^2 sqrt(EI / (rho A L^4)). */
+static void test_cantilever_deflection_and_frequency(void **state)
+{
+    (void)state;
+    int ne = 20, nd = 2 * ne;   /* x and ty of nodes 2..ne+1 */
+    double l = LEN / ne, Ke[64], Me[64], Mr[64];
+    beam_stiffness(E, RAD, 0, l, Ke);
+    beam_mass_translational(RHO, RAD, 0, l, Me);
+    beam_mass_rotary(RHO, RAD, 0, l, Mr);
+    double *K = calloc((size_t)nd * nd, sizeof *K), *M = calloc((size_t)nd * nd, sizeof *M);
+    assert_non_null(K);
+    assert_non_null(M);
+    const int plane[4] = {0, 3, 4, 7};   /* x_a, ty_a, x_b, ty_b */
+    for (int e = 0; e < ne; e++)
+        for (int i = 0; i < 4; i++)
+            for (int j = 0; j < 4; j++) {
+                int gi = 2 * e + i - 2, gj = 2 * e + j - 2;   /* node 1 clamped */
+                if (gi < 0 || gj < 0)
+                    continue;
+                K[gi * nd + gj] += Ke[8 * plane[i] + plane[j]];
+                M[gi * nd + gj] += Me[8 * plane[i] + plane[j]] + Mr[8 * plane[i] + plane[j]];
+            }
+    double Ia = M_PI * pow(RAD, 4) / 4, A = M_PI * RAD * RAD, P = 1000;
+    double *Kc = malloc(sizeof *Kc * (size_t)nd * nd), *rhs = calloc((size_t)nd, sizeof *rhs);
+    lapack_int *ipiv = malloc(sizeof *ipiv * (size_t)nd);
+    memcpy(Kc, K, sizeof *Kc * (size_t)nd * nd);
+    rhs[nd - 2] = P;
+    assert_int_equal(LAPACKE_dgesv(LAPACK_ROW_MAJOR, nd, 1, Kc, nd, ipiv, rhs, 1), 0);
+    double expect = P * pow(LEN, 3) / (3 * E * Ia);
+    if (rel(rhs[nd - 2], expect) > 5e-3)
+        fail_msg("tip deflection %.6g, analytic %.6g", rhs[nd - 2], expect);
+    double *w = malloc(sizeof *w * (size_t)nd);
+    assert_int_equal(LAPACKE_dsygv(LAPACK_ROW_MAJOR, 1, 'N', 'U', nd, K, nd, M, nd, w), 0);
+    double w1 = 1.875104 * 1.875104 * sqrt(E * Ia / (RHO * A * pow(LEN, 4)));
+    if (rel(sqrt(w[0]), w1) > 5e-3)
+        fail_msg("first frequency %.6g, analytic %.6g", sqrt(w[0]), w1);
+    free(K);
+    free(M);
+    free(Kc);
+    free(rhs);
+    free(ipiv);
+    free(w);
+}
+
+/* MODEL.md s6: residual below 1e-9 of the weight, computed here from the
+ * parts (K x + bearing forces - gravity); and the supports carry exactly
+ * the weight. */
+static void test_static_equilibrium_residual_and_balance(void **state)
+{
+    (void)state;
+    rotor_model m;
+    rotor_model_paper(&m);
+    rotor_system *s;
+    rotor_error err;
+    assert_int_equal(rotor_system_create(&m, &s, &err), ROTOR_OK);
+    int n = s->n;
+    const double *x = rotor_system_static(s);
+    double *r = calloc((size_t)n, sizeof *r);
+    dense_matvec(s->K, n, n, x, r);
+    for (int i = 0; i < n; i++)
+        r[i] -= s->f_g[i];
+    system_bearing_forces(s, x, 0, r, NULL);
+    double weight = 10 * (20 + 20 + 4 + 4), worst = 0;
+    for (int i = 0; i < n; i++)
+        worst = fmax(worst, fabs(r[i]));
+    if (worst > 1e-9 * weight)
+        fail_msg("static residual %.3g N > 1e-9 of the weight %.3g N", worst, weight);
+    /* the ring supports (k_b y_ring) hold the whole weight */
+    double held = 0;
+    for (int b = 0; b < 2; b++)
+        held += -m.bearings[b].ring_k * x[rotor_dof_ring(s, b) + 1];
+    assert_true(rel(held, weight) < 1e-9);
+    /* the disks sag, the bearings' balls are in contact below the shaft */
+    assert_true(x[rotor_dof_node(s, 2) + 1] < x[rotor_dof_node(s, 1) + 1]);
+    double k[4];
+    rotor_system_bearing_tangent(s, 0, k);
+    assert_true(k[3] > k[0] && k[0] > 0);   /* loaded in y: stiffer in y */
+    free(r);
+    rotor_system_free(s);
+}
+
+/* zeta_i = alpha/(2 w_i) + beta w_i/2 holds at w1 and w2 with the
+ * standard pair (the paper's printed alpha would not). */
+static void test_rayleigh_reproduces_damping_ratios(void **state)
+{
+    (void)state;
+    rotor_model m;
+    rotor_model_paper(&m);
+    m.zeta1 = 0.02;
+    m.zeta2 = 0.05;
+    rotor_system *s;
+    rotor_error err;
+    assert_int_equal(rotor_system_create(&m, &s, &err), ROTOR_OK);
+    const double *f;
+    int nf = rotor_system_natural_frequencies(s, &f);
+    assert_true(nf >= 2 && f[1] > f[0]);
+    double a, b;
+    rotor_system_rayleigh(s, &a, &b);
+    assert_true(fabs(a / (2 * f[0]) + b * f[0] / 2 - 0.02) < 1e-12);
+    assert_true(fabs(a / (2 * f[1]) + b * f[1] / 2 - 0.05) < 1e-12);
+    rotor_system_free(s);
+}
+
+/* A model check rejects what physics forbids. */
+static void test_model_check_rejects_bad_models(void **state)
+{
+    (void)state;
+    rotor_model m;
+    rotor_error err;
+    rotor_model_paper(&m);
+    assert_int_equal(rotor_model_check(&m, &err), ROTOR_OK);
+    m.elements[1].L = 0;
+    assert_int_equal(rotor_model_check(&m, &err), ROTOR_EINVAL);
+    rotor_model_paper(&m);
+    m.disks[0].m = -1;
+    assert_int_equal(rotor_model_check(&m, &err), ROTOR_EINVAL);
+    rotor_model_paper(&m);
+    m.bearings[1].node = 6;
+    assert_int_equal(rotor_model_check(&m, &err), ROTOR_EINVAL);
+    assert_non_null(strstr(err.msg, "node"));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_pinned_beam_frequency_and_deflection),
+        cmocka_unit_test(test_cantilever_deflection_and_frequency),
+        cmocka_unit_test(test_static_equilibrium_residual_and_balance),
+        cmocka_unit_test(test_rayleigh_reproduces_damping_ratios),
+        cmocka_unit_test(test_model_check_rejects_bad_models),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
