@@ -19,6 +19,7 @@
 #define API_NAME_LEN 64
 #define API_MAX_SWEEP_POINTS 2000
 #define API_MAX_JOB_STEPS 1e9
+#define API_MAX_SAMPLES 16777216.0   /* 2^24: 4096 revs x 4096 steps, one node */
 #define API_CAMPBELL_MODES 12
 
 /* ---- errors and problem documents (problem.c) ------------------------- */

@@ -73,6 +73,13 @@ api_status api_job_create(const char *text, size_t len, api_job **job, char **pr
                                              api_param_apply, &j->req.param, &j->sweep, &err);
         if (rs == ROTOR_ENOMEM)
             goto fail;
+        if (rs != ROTOR_OK && rs != ROTOR_EINVAL) {
+            /* the base system could not be built (static equilibrium, modal
+             * problem): the request is well-formed, the run cannot be made */
+            *problem = api_problem_dump(api_problem_run_failed(&err));
+            st = *problem ? API_EFAILED : API_ENOMEM;
+            goto fail;
+        }
         if (rs != ROTOR_OK) {
             api_errors_add(&e, "/sweep", "%s", err.msg);
             *problem = api_problem_invalid("the sweep cannot be set up", &e);

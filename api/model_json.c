@@ -33,12 +33,18 @@ static const api_range ZETA_RANGE = {0.0, 1.0, 0, 1};
 
 /* ---- to JSON ------------------------------------------------------------- */
 
+static void put_new(json_t *o, const char *key, json_t *v, int *bad)
+{
+    if (!v || json_object_set_new(o, key, v) != 0)
+        *bad = 1;
+}
+
 static json_t *disk_to_json(const rotor_disk *k, int *bad)
 {
     json_t *o = json_object(), *rub = json_object(), *stator;
     if (!o || !rub)
         goto fail;
-    json_object_set_new(o, "node", json_integer(k->node));
+    put_new(o, "node", json_integer(k->node), bad);
     api_set_real(o, "m", k->m, bad);
     api_set_real(o, "Id", k->Id, bad);
     api_set_real(o, "Ip", k->Ip, bad);
@@ -75,10 +81,10 @@ static json_t *bearing_to_json(const rotor_bearing *k, int *bad)
         *bad = 1;
         return NULL;
     }
-    json_object_set_new(o, "node", json_integer(k->node));
+    put_new(o, "node", json_integer(k->node), bad);
     if (k->type == ROTOR_BEARING_BALL) {
-        json_object_set_new(o, "type", json_string("ball"));
-        json_object_set_new(o, "Nb", json_integer(k->Nb));
+        put_new(o, "type", json_string("ball"), bad);
+        put_new(o, "Nb", json_integer(k->Nb), bad);
         api_set_real(o, "Kb", k->Kb, bad);
         api_set_real(o, "delta0", k->delta0, bad);
         api_set_real(o, "r_i", k->r_i, bad);
@@ -92,7 +98,7 @@ static json_t *bearing_to_json(const rotor_bearing *k, int *bad)
         api_set_real(ring, "k", k->ring_k, bad);
         api_set_real(ring, "c", k->ring_c, bad);
     } else {
-        json_object_set_new(o, "type", json_string("linear"));
+        put_new(o, "type", json_string("linear"), bad);
         api_set_real(o, "kxx", k->kxx, bad);
         api_set_real(o, "kxy", k->kxy, bad);
         api_set_real(o, "kyx", k->kyx, bad);
@@ -122,7 +128,7 @@ json_t *api_model_to_json(const rotor_model *m)
         api_set_real(el, "R", m->elements[i].R, &bad);
         api_set_real(el, "r", m->elements[i].r, &bad);
     }
-    json_object_set(shaft, "elements", els);
+    bad |= json_object_set(shaft, "elements", els) != 0;
     for (int d = 0; d < m->n_disks; d++)
         if (json_object_set_new(disks, m->disks[d].name, disk_to_json(&m->disks[d], &bad)) != 0)
             bad = 1;
@@ -137,12 +143,12 @@ json_t *api_model_to_json(const rotor_model *m)
         api_set_real(damping, "zeta1", m->zeta1, &bad);
         api_set_real(damping, "zeta2", m->zeta2, &bad);
     }
-    json_object_set(o, "shaft", shaft);
-    json_object_set(o, "disks", disks);
-    json_object_set(o, "bearings", bearings);
-    json_object_set(o, "damping", damping);
+    bad |= json_object_set(o, "shaft", shaft) != 0;
+    bad |= json_object_set(o, "disks", disks) != 0;
+    bad |= json_object_set(o, "bearings", bearings) != 0;
+    bad |= json_object_set(o, "damping", damping) != 0;
     api_set_real(o, "g", m->g, &bad);
-    json_object_set_new(o, "shaft_gravity", json_boolean(m->shaft_gravity));
+    put_new(o, "shaft_gravity", json_boolean(m->shaft_gravity), &bad);
     if (bad)
         goto fail;
     json_decref(shaft);

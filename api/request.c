@@ -783,6 +783,12 @@ json_t *api_request_normalise(const json_t *doc, api_request *req, api_errors *e
         steps * req->n_values > API_MAX_JOB_STEPS)
         api_errors_add(e, "/sweep", "%d points x %.0f steps exceed the cap of %.0f time steps "
                        "per job", req->n_values, steps, API_MAX_JOB_STEPS);
+    /* recorded samples are held in memory: cap them too */
+    double samples = (double)sv->record_revs * sv->steps_per_rev *
+                     (req->analysis == ROTOR_ANALYSIS_RESPONSE ? req->n_out : 1);
+    if (samples > API_MAX_SAMPLES)
+        api_errors_add(e, "/solver", "%.0f recorded samples (record_revs x steps_per_rev x "
+                       "output nodes) exceed the cap of %.0f", samples, API_MAX_SAMPLES);
     if (api_errors_count(e) > 0)
         goto done;
 

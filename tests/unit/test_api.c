@@ -360,8 +360,8 @@ static void test_hash_ignores_defaults_order_and_number_form(void **state)
         "{\"analysis\":\"response\"}",
         "{\"solver\":{\"steps_per_rev\":256},\"speed\":2400,\"analysis\":\"response\"}",
         "{\"analysis\":\"response\",\"speed\":2400.0,\"G\":0,\"rub\":{\"disk1\":false}}",
-        "{\"model\":{\"g\":10.0,\"bearings\":{\"bearing1\":{\"Nb\":13.0}}},"
-        "\"analysis\":\"response\",\"output\":{\"nodes\":[\"disk1\"]},\"preset\":\"paper\"}",
+        ("{\"model\":{\"g\":10.0,\"bearings\":{\"bearing1\":{\"Nb\":13.0}}},"
+         "\"analysis\":\"response\",\"output\":{\"nodes\":[\"disk1\"]},\"preset\":\"paper\"}"),
         "{\"analysis\":\"response\",\"maneuver\":{\"custom\":{\"omega\":[1,2,3]}}}",
     };
     static const char *const differ[] = {
@@ -540,6 +540,9 @@ static const bad_case BAD[] = {
     {B("\"sweep\":{\"continuation\":\"yes\"}"), "/sweep/continuation", "must be true or false"},
     {B("\"solver\":{\"transient_revs\":100000,\"steps_per_rev\":4096}"), "/sweep",
      "exceed the cap of 1000000000 time steps per job"},
+    {R("\"solver\":{\"record_revs\":4096,\"steps_per_rev\":4096},"
+       "\"output\":{\"nodes\":[\"disk1\",\"disk2\"]}"),
+     "/solver", "recorded samples"},
     {"[]", "", "must be an object"},
     {"{\"analysis\":\"response\",\"analysis\":\"response\"}", "", "duplicate"},
     {"{\"analysis\":", "", "line 1 column"},
