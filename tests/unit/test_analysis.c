@@ -1,0 +1,421 @@
+/* What is read off runs (issue 3 tests 1-6, issue 2 test 3): spectra,
+ * regime labels, Campbell diagrams, and sweeps on several threads. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include "core/internal.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+
+static void linear_rotor(rotor_model *m)
+{
+    rotor_model_paper(m);
+    for (int b = 0; b < 2; b++) {
+        rotor_bearing *br = &m->bearings[b];
+        br->type = ROTOR_BEARING_LINEAR;
+        br->kxx = br->kyy = 2e7;
+    }
+}
+
+static rotor_system *make(const rotor_model *m)
+{
+    rotor_system *s = NULL;
+    rotor_error err;
+    if (rotor_system_create(m, &s, &err) != ROTOR_OK)
+        fail_msg("rotor_system_create: %s", err.msg);
+    return s;
+}
+
+/* Test 1: orders 0.8, 1 and 2 on bins (160 revolutions): amplitudes back
+ * within 1% and orders within one bin. */
+static void test_spectrum_reads_back_synthetic_sines(void **state)
+{
+    (void)state;
+    double W = 2400, spr = 64, revs = 160;
+    int n = (int)(spr * revs);
+    double dt = 2 * M_PI / (W * spr), A[3] = {3e-6, 1e-5, 2e-6}, ord[3] = {0.8, 1, 2};
+    double *x = malloc(sizeof *x * n);
+    for (int k = 0; k < n; k++) {
+        double t = k * dt;
+        x[k] = 5e-5 + A[0] * sin(0.8 * W * t) + A[1] * cos(W * t + 0.3) + A[2] * sin(2 * W * t + 1);
+    }
+    rotor_spectrum sp;
+    rotor_error err;
+    assert_int_equal(rotor_spectrum_compute(x, n, dt, W, &sp, &err), ROTOR_OK);
+    assert_true(sp.n_peaks >= 3);
+    /* peaks come largest first: 1, 0.8, 2 */
+    const int want[3] = {1, 0, 2};
+    for (int i = 0; i < 3; i++) {
+        int j = want[i];
+        if (fabs(sp.peaks[i].order - ord[j]) > 1 / revs ||
+            fabs(sp.peaks[i].amp - A[j]) > 0.01 * A[j])
+            fail_msg("peak %d: order %.4f amp %.4g, expected %.4f %.4g", i, sp.peaks[i].order,
+                     sp.peaks[i].amp, ord[j], A[j]);
+        assert_true(fabs(sp.peaks[i].freq_hz - ord[j] * W / (2 * M_PI)) <= sp.df_hz);
+    }
+    assert_true(sp.peaks[3 < sp.n_peaks ? 3 : 2].amp <= A[2]);
+    rotor_spectrum_free(&sp);
+    free(x);
+}
+
+/* Test 2: a linear unbalance run on isotropic bearings whirls in a circle:
+ * one peak at order 1 whose amplitude is the orbit's semi-axis (1%). */
+static void test_linear_unbalance_single_peak(void **state)
+{
+    (void)state;
+    rotor_model m;
+    linear_rotor(&m);
+    m.g = 0;
+    rotor_system *s = make(&m);
+    rotor_run r;
+    rotor_run_defaults(s, 2400, &r);
+    rotor_response out;
+    rotor_error err;
+    assert_int_equal(rotor_response_run(s, &r, NULL, &out, NULL, NULL, NULL, &err), ROTOR_OK);
+    rotor_spectrum sp;
+    assert_int_equal(rotor_spectrum_compute(out.x[0], out.n_samples, out.dt, 2400, &sp, &err),
+                     ROTOR_OK);
+    double lo = INFINITY, hi = -INFINITY;
+    for (int k = 0; k < out.n_samples; k++) {
+        lo = fmin(lo, out.x[0][k]);
+        hi = fmax(hi, out.x[0][k]);
+    }
+    double semi = (hi - lo) / 2;
+    assert_true(fabs(sp.peaks[0].order - 1) < 1e-9);
+    if (fabs(sp.peaks[0].amp - semi) > 0.01 * semi)
+        fail_msg("1x amplitude %.6g, semi-axis %.6g", sp.peaks[0].amp, semi);
+    for (int i = 1; i < sp.n_peaks; i++)
+        assert_true(sp.peaks[i].amp < 0.01 * sp.peaks[0].amp);
+    rotor_spectrum_free(&sp);
+    rotor_response_free(&out);
+    rotor_system_free(s);
+}
+
+static double spread(const double *p, int n)
+{
+    double lo = INFINITY, hi = -INFINITY;
+    for (int i = 0; i < n; i++) {
+        lo = fmin(lo, p[i]);
+        hi = fmax(hi, p[i]);
+    }
+    return hi - lo;
+}
+
+/* Test 3: synthetic Poincare sets get their labels. */
+static void test_regime_labels_synthetic(void **state)
+{
+    (void)state;
+    enum { N = 128 };
+    double p[N];
+    int period;
+    /* a fixed point drifting by nanometres, as the varying compliance
+     * makes a period-1 response do; the record's p2p is 20 um */
+    for (int k = 0; k < N; k++)
+        p[k] = 1e-5 + 2e-9 * sin(5.0125 * k);
+    assert_int_equal(rotor_regime_classify(p, N, 2e-5, &period), ROTOR_REGIME_PERIOD_1);
+    assert_int_equal(period, 1);
+    /* a period-3 cycle */
+    const double c3[3] = {1e-5, -4e-6, 7e-6};
+    for (int k = 0; k < N; k++)
+        p[k] = c3[k % 3];
+    assert_int_equal(rotor_regime_classify(p, N, 2e-5, &period), ROTOR_REGIME_PERIOD_N);
+    assert_int_equal(period, 3);
+    /* points on an ellipse: an irrational rotation */
+    double rho = (sqrt(5) - 1) / 2;
+    for (int k = 0; k < N; k++)
+        p[k] = 1e-5 * cos(2 * M_PI * rho * k + 0.4);
+    assert_int_equal(rotor_regime_classify(p, N, 2e-5, &period), ROTOR_REGIME_QUASI_PERIODIC);
+    assert_int_equal(period, 0);
+    /* the Henon attractor (a = 1.4, b = 0.3), scaled to micrometres */
+    double x = 0.1, y = 0.1;
+    for (int k = 0; k < 1000 + N; k++) {
+        double xn = 1 - 1.4 * x * x + y;
+        y = 0.3 * x;
+        x = xn;
+        if (k >= 1000)
+            p[k - 1000] = 1e-5 * x;
+    }
+    assert_int_equal(rotor_regime_classify(p, N, spread(p, N), &period), ROTOR_REGIME_CHAOTIC);
+    /* a drift that has not settled */
+    for (int k = 0; k < N; k++)
+        p[k] = 1e-7 * k;
+    assert_int_equal(rotor_regime_classify(p, N, spread(p, N), &period), ROTOR_REGIME_UNRESOLVED);
+}
+
+static void test_distinct_count_rule(void **state)
+{
+    (void)state;
+    double p[6] = {1.0, 1.0005, 3, 3.002, 2, 1.0009};
+    assert_int_equal(rotor_distinct_count(p, 6, 1e-3), 4);   /* {1..1.0009}, 2, 3, 3.002 */
+    assert_int_equal(rotor_distinct_count(p, 6, 0.01), 3);
+}
+
+/* Test 4: the paper preset without rub and maneuver at 1000 rad/s, well
+ * between the first two critical speeds, is period-1. */
+static void test_paper_no_rub_is_period_1(void **state)
+{
+    (void)state;
+    rotor_model m;
+    rotor_model_paper(&m);
+    rotor_system *s = make(&m);
+    rotor_run r;
+    rotor_run_defaults(s, 1000, &r);
+    rotor_response out;
+    rotor_error err;
+    assert_int_equal(rotor_response_run(s, &r, NULL, &out, NULL, NULL, NULL, &err), ROTOR_OK);
+    int dof = rotor_dof_node(s, 2) + 1;
+    double *p = malloc(sizeof *p * out.n_poincare);
+    for (int k = 0; k < out.n_poincare; k++)
+        p[k] = out.poincare[(size_t)k * out.dof + dof];
+    int period;
+    rotor_regime reg = rotor_regime_classify(p, out.n_poincare, spread(out.y[0], out.n_samples),
+                                             &period);
+    assert_string_equal(rotor_regime_name(reg), "period-1");
+    free(p);
+    rotor_response_free(&out);
+    rotor_system_free(s);
+}
+
+static rotor_status set_speed(void *ctx, double v, rotor_point *p, rotor_error *err)
+{
+    (void)ctx;
+    (void)err;
+    p->run.speed = v;
+    return ROTOR_OK;
+}
+
+static rotor_sweep *campbell_sweep(const rotor_model *m, double from, double to, int n)
+{
+    rotor_point base;
+    base.model = *m;
+    rotor_system *s = make(m);
+    rotor_run_defaults(s, 1000, &base.run);
+    rotor_system_free(s);
+    double *v = malloc(sizeof *v * n);
+    for (int i = 0; i < n; i++)
+        v[i] = from + (to - from) * i / (n - 1);
+    rotor_sweep_config cfg = {.analysis = ROTOR_ANALYSIS_CAMPBELL, .max_modes = 8};
+    rotor_sweep *sw;
+    rotor_error err;
+    assert_int_equal(rotor_sweep_create(&cfg, &base, v, n, set_speed, NULL, &sw, &err), ROTOR_OK);
+    for (int i = 0; i < n; i++)
+        assert_int_equal(rotor_sweep_run_task(sw, i, NULL, &err), ROTOR_OK);
+    free(v);
+    return sw;
+}
+
+/* Test 5a: at zero speed and without damping the Campbell frequencies are
+ * the modal ones (isotropic bearings, so the modal problem is the same). */
+static void test_campbell_at_rest_equals_modal(void **state)
+{
+    (void)state;
+    rotor_model m;
+    linear_rotor(&m);
+    m.damping = ROTOR_DAMPING_ALPHA_BETA;
+    m.alpha = m.beta = 0;
+    rotor_system *s = make(&m);
+    const double *f;
+    int nf = rotor_system_natural_frequencies(s, &f);
+    rotor_campbell_mode modes[16];
+    int nm;
+    rotor_error err;
+    assert_int_equal(rotor_campbell_point(s, 0, NULL, 16, modes, NULL, &nm, &err), ROTOR_OK);
+    assert_true(nm >= 8 && nf >= 4);
+    for (int i = 0; i < 4; i++) {
+        /* each modal frequency is an x/y twin pair in the Campbell list */
+        for (int t = 0; t < 2; t++)
+            if (fabs(modes[2 * i + t].freq - f[i]) > 1e-6 * f[i])
+                fail_msg("mode %d: Campbell %.8g, modal %.8g", i, modes[2 * i + t].freq, f[i]);
+    }
+    rotor_system_free(s);
+}
+
+/* Test 5b and issue 2 test 3: forward branches rise, backward branches
+ * fall with speed. */
+static void test_campbell_forward_rises_backward_falls(void **state)
+{
+    (void)state;
+    rotor_model m;
+    linear_rotor(&m);
+    rotor_sweep *sw = campbell_sweep(&m, 0, 3000, 31);
+    rotor_campbell c;
+    rotor_error err;
+    assert_int_equal(rotor_campbell_track(sw, &c, &err), ROTOR_OK);
+    int nf = 0, nb = 0;
+    for (int b = 0; b < c.n_branches; b++) {
+        double f0 = c.freq[(size_t)b * c.n_speeds + 1], f1 = c.freq[(size_t)b * c.n_speeds + 30];
+        if (isnan(f0) || isnan(f1))
+            continue;
+        if (c.forward[b]) {
+            nf++;
+            if (!(f1 > f0))
+                fail_msg("forward branch %d falls: %.6g -> %.6g", b, f0, f1);
+        } else {
+            nb++;
+            if (!(f1 < f0))
+                fail_msg("backward branch %d rises: %.6g -> %.6g", b, f0, f1);
+        }
+    }
+    assert_true(nf >= 2 && nb >= 2);
+    rotor_campbell_free(&c);
+    rotor_sweep_free(sw);
+}
+
+/* Issue 2 test 3: a disk at mid-span tilts alone in the conical mode, so
+ * the forward/backward split is the rigid-disk I_p W / I_d (1%). */
+static void test_gyroscopic_split_rigid_disk_limit(void **state)
+{
+    (void)state;
+    rotor_model m;
+    memset(&m, 0, sizeof m);
+    m.E = 2.07e11;
+    m.rho = 1;   /* a nearly massless shaft */
+    m.n_elements = 4;
+    for (int i = 0; i < 4; i++)
+        m.elements[i] = (rotor_element){.L = 0.1, .R = 0.01};
+    m.n_disks = 1;
+    m.disks[0] = (rotor_disk){.name = "disk1", .node = 3, .m = 10, .Id = 0.05, .Ip = 0.08};
+    m.n_bearings = 2;
+    for (int b = 0; b < 2; b++)
+        m.bearings[b] = (rotor_bearing){.node = b == 0 ? 1 : 5, .type = ROTOR_BEARING_LINEAR,
+                                        .kxx = 1e12, .kyy = 1e12};
+    m.damping = ROTOR_DAMPING_ALPHA_BETA;
+    rotor_system *s = make(&m);
+    double W = 500;
+    rotor_campbell_mode modes[8];
+    int nm;
+    rotor_error err;
+    assert_int_equal(rotor_campbell_point(s, W, NULL, 8, modes, NULL, &nm, &err), ROTOR_OK);
+    /* modes: translation pair (no gyroscopic effect), then the conical
+     * backward and forward modes */
+    assert_true(nm >= 4);
+    double tr = modes[0].freq;
+    assert_true(fabs(modes[1].freq - tr) < 1e-6 * tr);
+    double wb = modes[2].freq, wf = modes[3].freq;
+    assert_true(modes[2].whirl < 0 && modes[3].whirl > 0);
+    double split = wf - wb, expect = 0.08 * W / 0.05;
+    if (fabs(split - expect) > 0.01 * expect)
+        fail_msg("split %.6g rad/s, rigid-disk limit %.6g rad/s", split, expect);
+    rotor_system_free(s);
+}
+
+/* Test 5c: the first forward critical speed of a linear-bearing rotor
+ * matches the speed where the unbalance response peaks (fine sweep) within
+ * 1%. */
+static void test_critical_speed_matches_response_peak(void **state)
+{
+    (void)state;
+    rotor_model m;
+    linear_rotor(&m);
+    rotor_sweep *sw = campbell_sweep(&m, 0, 3000, 61);
+    rotor_campbell c;
+    rotor_error err;
+    assert_int_equal(rotor_campbell_track(sw, &c, &err), ROTOR_OK);
+    assert_true(c.n_critical >= 1);
+    rotor_system *s = make(&m);
+    int n = s->n, d1 = rotor_dof_node(s, 2);
+    double *Xr = malloc(sizeof *Xr * n), *Xi = malloc(sizeof *Xi * n), peak = 0, amp = 0;
+    for (double W = 100; W <= 1500; W += 0.25) {
+        assert_int_equal(rotor_unbalance_response(s, W, Xr, Xi, &err), ROTOR_OK);
+        double a = hypot(Xr[d1], Xi[d1]);
+        if (a > amp) {
+            amp = a;
+            peak = W;
+        }
+    }
+    if (fabs(c.critical[0] - peak) > 0.01 * peak)
+        fail_msg("first critical %.6g rad/s, response peak %.6g rad/s", c.critical[0], peak);
+    free(Xr);
+    free(Xi);
+    rotor_system_free(s);
+    rotor_campbell_free(&c);
+    rotor_sweep_free(sw);
+}
+
+typedef struct worker_arg {
+    rotor_sweep *sw;
+    int first, stride;
+} worker_arg;
+
+static void *worker(void *p)
+{
+    worker_arg *a = p;
+    rotor_error err;
+    for (int i = a->first; i < rotor_sweep_task_count(a->sw); i += a->stride)
+        rotor_sweep_run_task(a->sw, i, NULL, &err);
+    return NULL;
+}
+
+static rotor_sweep *bifurcation(int threads)
+{
+    rotor_model m;
+    rotor_model_paper(&m);
+    m.disks[0].rub_on = m.disks[1].rub_on = 1;
+    rotor_point base;
+    base.model = m;
+    rotor_system *s = make(&m);
+    rotor_run_defaults(s, 1000, &base.run);
+    rotor_system_free(s);
+    base.run.maneuver.attitude = ROTOR_ATTITUDE_PITCH;
+    base.run.maneuver.G = 2;
+    base.run.solver.steps_per_rev = 64;
+    base.run.solver.transient_revs = 20;
+    base.run.solver.record_revs = 16;
+    double v[8];
+    for (int i = 0; i < 8; i++)
+        v[i] = 800 + 200 * i;
+    rotor_sweep_config cfg = {.analysis = ROTOR_ANALYSIS_BIFURCATION, .dof = 5};
+    rotor_sweep *sw;
+    rotor_error err;
+    assert_int_equal(rotor_sweep_create(&cfg, &base, v, 8, set_speed, NULL, &sw, &err), ROTOR_OK);
+    pthread_t t[4];
+    worker_arg a[4];
+    for (int k = 0; k < threads; k++) {
+        a[k] = (worker_arg){sw, k, threads};
+        pthread_create(&t[k], NULL, worker, &a[k]);
+    }
+    for (int k = 0; k < threads; k++)
+        pthread_join(t[k], NULL);
+    return sw;
+}
+
+/* Test 6: a bifurcation sweep gives bitwise the same points on one thread
+ * and on three. */
+static void test_sweep_threads_bitwise_equal(void **state)
+{
+    (void)state;
+    rotor_sweep *a = bifurcation(1), *b = bifurcation(3);
+    for (int i = 0; i < 8; i++) {
+        const rotor_point_result *ra = rotor_sweep_result(a, i), *rb = rotor_sweep_result(b, i);
+        assert_int_equal(ra->status, ROTOR_OK);
+        assert_int_equal(ra->n_poincare, rb->n_poincare);
+        assert_memory_equal(ra->poincare, rb->poincare, sizeof(double) * ra->n_poincare);
+        assert_int_equal(ra->regime, rb->regime);
+    }
+    rotor_sweep_free(a);
+    rotor_sweep_free(b);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_spectrum_reads_back_synthetic_sines),
+        cmocka_unit_test(test_linear_unbalance_single_peak),
+        cmocka_unit_test(test_regime_labels_synthetic),
+        cmocka_unit_test(test_distinct_count_rule),
+        cmocka_unit_test(test_paper_no_rub_is_period_1),
+        cmocka_unit_test(test_campbell_at_rest_equals_modal),
+        cmocka_unit_test(test_campbell_forward_rises_backward_falls),
+        cmocka_unit_test(test_gyroscopic_split_rigid_disk_limit),
+        cmocka_unit_test(test_critical_speed_matches_response_peak),
+        cmocka_unit_test(test_sweep_threads_bitwise_equal),
+    };
+    int rc = cmocka_run_group_tests(tests, NULL, NULL);
+    rotor_spectrum_cleanup();
+    return rc;
+}
