@@ -31,7 +31,11 @@ typedef enum api_status {
 /* Parses, validates and normalises a request document (JSON text, len
  * bytes, duplicate keys rejected).  On API_OK *job is set; otherwise
  * *problem receives a problem document (RFC 9457, "errors" with JSON
- * pointers) that the caller frees.  Allocates *job: free with api_job_free. */
+ * pointers) that the caller frees.  Allocates *job: free with api_job_free.
+ * API_EINVALID: a 400 invalid-request problem.  API_EFAILED: the request is
+ * valid but a sweep's base system cannot be built (static equilibrium or
+ * modal problem failed); *problem is a 422 run-failed document.
+ * API_ENOMEM: *problem may be NULL. */
 api_status api_job_create(const char *text, size_t len, api_job **job, char **problem);
 void api_job_free(api_job *job);
 
