@@ -26,6 +26,7 @@ UNIT_BIN  := $(UNIT_SRC:tests/unit/%.c=$(BUILD)/tests/%)
 PROGRAMS  := $(BUILD)/rotor $(if $(wildcard server/main.c),$(BUILD)/rotord)
 
 .PHONY: all deps run test unit e2e asan clean paper
+.SECONDARY:
 all: $(PROGRAMS)
 
 deps:
@@ -74,8 +75,10 @@ asan: deps
 	  SAN="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all" \
 	  unit e2e
 
+# Builds and starts rotord on 127.0.0.1:8080 (data in ./var/) and prints
+# how to submit the paper's case (mk/server.mk).
 run: deps all
-	@tests/../cli/run-paper.sh $(BUILD)
+	@$(MAKE) --no-print-directory run-daemon
 
 clean:
 	rm -rf build build-asan build-tsan out
