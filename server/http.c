@@ -164,12 +164,17 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
     if (*upload_data_size != 0) {
         size_t n = *upload_data_size;
         *upload_data_size = 0;
-        if (r->status != 0 || r->too_large)
+        if (r->status != 0)
             return MHD_YES;   /* answered already: discard */
-        if (r->body.len + n > SRV_BODY_MAX) {
+        if (r->too_large || r->body.len + n > SRV_BODY_MAX) {
+            /* MHD 0.9.75 cannot queue an answer in the middle of an
+             * upload: discard the rest and answer 413 at its end, but
+             * close the connection of a client that keeps sending. */
+            if (!r->too_large)
+                srv_buf_free(&r->body);
             r->too_large = 1;
-            srv_buf_free(&r->body);
-            return srv_reply_problem(r, 413, "the request body is larger than 1 MiB");
+            r->discarded += n;
+            return r->discarded > 16 * (size_t)SRV_BODY_MAX ? MHD_NO : MHD_YES;
         }
         srv_buf_printf(&r->body, "%.*s", (int)n, upload_data);
         if (r->body.failed)

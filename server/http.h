@@ -59,6 +59,7 @@ struct srv_req {
     int id_ok;
     srv_buf body;
     int too_large;
+    size_t discarded;          /* bytes dropped after too_large */
     unsigned status;           /* 0 until answered */
     int64_t t0_mono_ms;
     /* long poll */

@@ -154,9 +154,15 @@ int queue_reserve(queue *q)
     pthread_mutex_lock(&q->lock);
     if (q->draining)
         rc = QUEUE_DRAINING;
-    else if (q->active + q->reserved >= q->max_active)
-        rc = QUEUE_FULL;
-    else
+    else {
+        /* Dismissed jobs still stopping their tasks do not count. */
+        int live = 0;
+        for (queue_job *j = q->head; j != NULL; j = j->next)
+            live += j->status != SRV_JOB_DISMISSED;
+        if (live + q->reserved >= q->max_active)
+            rc = QUEUE_FULL;
+    }
+    if (rc == QUEUE_OK)
         q->reserved++;
     pthread_mutex_unlock(&q->lock);
     return rc;
