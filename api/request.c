@@ -731,7 +731,7 @@ json_t *api_request_normalise(const json_t *doc, api_request *req, api_errors *e
     }
     api_check_members(doc, "", TOP_KEYS, e);
     int analysis = 0, attitude = 0, preset_i = 0;
-    api_get_enum(doc, "analysis", "", 1, 0, ANALYSES, &analysis, e);
+    int analysis_ok = api_get_enum(doc, "analysis", "", 1, 0, ANALYSES, &analysis, e);
     req->analysis = (rotor_analysis)analysis;
     api_get_real(doc, "speed", "", 0, 2400.0, SPEED_RANGE, &run->speed, e);
     api_get_enum(doc, "attitude", "", 0, 0, ATTITUDES, &attitude, e);
@@ -770,7 +770,8 @@ json_t *api_request_normalise(const json_t *doc, api_request *req, api_errors *e
 
     parse_rub_flags(doc, &req->base.model, model_ok, e);
     parse_output(doc, req, model_ok, e);
-    parse_sweep(doc, req, model_json, model_ok, &form, e);
+    if (analysis_ok)   /* whether a sweep is allowed depends on the analysis */
+        parse_sweep(doc, req, model_json, model_ok, &form, e);
 
     /* the work cap, so that no request can hold a worker for ever */
     const rotor_solver *sv = &run->solver;

@@ -612,6 +612,22 @@ static void test_every_bad_field_is_reported(void **state)
     free(problem);
 }
 
+static void test_bad_analysis_reports_only_itself(void **state)
+{
+    (void)state;
+    /* the sweep is neither allowed nor refused until the analysis is known */
+    const char *req = "{\"analysis\":\"bifurcaton\",\"sweep\":{\"param\":\"G\",\"values\":[1]}}";
+    api_job *job = NULL;
+    char *problem = NULL;
+    assert_int_equal(api_job_create(req, strlen(req), &job, &problem), API_EINVALID);
+    json_error_t jerr;
+    json_t *doc = json_loads(problem, 0, &jerr);
+    assert_int_equal(json_array_size(json_object_get(doc, "errors")), 1);
+    assert_string_equal(str_at(doc, "errors/0/pointer"), "/analysis");
+    json_decref(doc);
+    free(problem);
+}
+
 static void test_pointer_escapes_tilde_and_slash(void **state)
 {
     (void)state;
@@ -733,6 +749,7 @@ int main(void)
         cmocka_unit_test(test_hash_is_sha256_of_canonical),
         cmocka_unit_test(test_bad_requests_name_the_field),
         cmocka_unit_test(test_every_bad_field_is_reported),
+        cmocka_unit_test(test_bad_analysis_reports_only_itself),
         cmocka_unit_test(test_pointer_escapes_tilde_and_slash),
         cmocka_unit_test(test_response_result_document),
         cmocka_unit_test(test_diverging_run_fails_with_problem),
