@@ -1,0 +1,145 @@
+"""rotord end to end with the real engine (build/rotord, build/rotor):
+results over HTTP equal `rotor run` of the same request.  Queue, cancel,
+restart and protocol details are covered engine-free by
+test_server_fake.py.  Stdlib only."""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+import uuid
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
+from harness import BUILD, Daemon, check, run  # noqa: E402
+
+ROTORD = os.path.join(BUILD, "rotord")
+ROTOR = os.path.join(BUILD, "rotor")
+TOKEN = "t0k3n-" + uuid.uuid4().hex
+SMALL = {"transient_revs": 20, "record_revs": 16, "steps_per_rev": 64}
+PAPER = {"analysis": "response", "speed": 2400, "attitude": "pitch", "G": 5,
+         "rub": {"disk1": True, "disk2": True}, "solver": SMALL}
+D = None
+
+
+def rotor(*args, stdin=None):
+    p = subprocess.run([ROTOR] + list(args), input=stdin, capture_output=True, timeout=120)
+    return p.returncode, p.stdout, p.stderr
+
+
+def without_wall(doc):
+    doc = json.loads(json.dumps(doc))
+    doc.get("stats", {}).pop("wall_s", None)
+    return doc
+
+
+def test_paper_case_over_http_equals_rotor_run():
+    with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
+        json.dump(PAPER, f)
+    try:
+        t0 = time.time()
+        rc, out, err = rotor("run", f.name)
+        t_cli = time.time() - t0
+    finally:
+        os.unlink(f.name)
+    check(rc == 0, err)
+    t0 = time.time()
+    s, h, doc = D.json("POST", "/v1/jobs", PAPER)
+    check(s == 202, (s, doc))
+    done = D.wait_status(doc["id"])
+    t_http = time.time() - t0
+    check(done["status"] == "successful", done)
+    s, h, res = D.json("GET", "/v1/jobs/%s/result" % doc["id"])
+    check(s == 200)
+    cli = json.loads(out)
+    check(without_wall(res) == without_wall(cli), "HTTP result differs from rotor run")
+    check(res["request_hash"] == done["request_hash"])
+    print("paper response case: POST->successful %.3f s, rotor run %.3f s" % (t_http, t_cli))
+
+
+def test_cache_hit_and_idempotency():
+    s, h, doc = D.json("POST", "/v1/jobs", PAPER)
+    check(s == 200 and doc["cached"] is True, (s, doc))
+    key = uuid.uuid4().hex
+    body = dict(PAPER, speed=2000)
+    s1, h1, a = D.json("POST", "/v1/jobs", body, {"Idempotency-Key": key})
+    s2, h2, b = D.json("POST", "/v1/jobs", body, {"Idempotency-Key": key})
+    check(s1 == 202 and a["id"] == b["id"], (s1, s2))
+    D.wait_status(a["id"])
+
+
+def test_invalid_request_names_fields_by_pointer():
+    s, h, doc = D.json("POST", "/v1/jobs", {"analysis": "response", "G": -1, "spede": 3})
+    check(s == 400 and h["content-type"] == "application/problem+json", (s, doc))
+    ptrs = {e["pointer"] for e in doc.get("errors", [])}
+    check("/G" in ptrs and "/spede" in ptrs, ptrs)
+
+
+def test_validate_and_preset_equal_the_cli():
+    s, h, doc = D.json("POST", "/v1/validate", PAPER)
+    rc, out, err = rotor("validate", "-", stdin=json.dumps(PAPER).encode())
+    check(s == 200 and rc == 0 and doc == json.loads(out), (s, rc))
+    s, h, doc = D.json("GET", "/v1/presets/paper")
+    rc, out, err = rotor("preset", "paper")
+    check(s == 200 and doc == json.loads(out), s)
+
+
+def test_cancel_a_long_sweep_and_409_while_running():
+    sweep = {"analysis": "bifurcation",
+             "sweep": {"param": "speed", "from": 500, "to": 3000, "step": 2.5},
+             "solver": dict(SMALL, steps_per_rev=256)}
+    doc = D.submit(sweep)
+    D.wait_status(doc["id"], ("running",))
+    s, h, p = D.json("GET", "/v1/jobs/%s/result" % doc["id"])
+    check(s == 409, s)
+    # progress moves
+    s, h, cur = D.json("GET", "/v1/jobs/%s?wait=10" % doc["id"])
+    s, h, cur = D.json("GET", "/v1/jobs/%s?wait=10" % doc["id"])
+    check(cur["status"] == "running" and 0 <= cur["progress"] < 100, cur)
+    t0 = time.time()
+    s, h, d = D.json("DELETE", "/v1/jobs/" + doc["id"])
+    check(s == 200 and d["status"] == "dismissed", d)
+    while time.time() - t0 < 1.0:
+        s, h, m = D.http("GET", "/metrics")
+        if b"rotord_workers_busy 0\n" in m:
+            break
+        time.sleep(0.05)
+    check(b"rotord_workers_busy 0\n" in m, "the sweep still runs 1 s after DELETE")
+
+
+def test_sse_on_a_sweep():
+    sweep = {"analysis": "bifurcation",
+             "sweep": {"param": "speed", "from": 1000, "to": 1200, "step": 10},
+             "solver": SMALL}
+    doc = D.submit(sweep)
+    import http.client
+    conn = http.client.HTTPConnection("127.0.0.1", D.port, timeout=60)
+    conn.request("GET", "/v1/jobs/%s/events" % doc["id"],
+                 headers={"Authorization": "Bearer " + TOKEN})
+    r = conn.getresponse()
+    text = r.read().decode()
+    conn.close()
+    check("event: end" in text and '"status":"successful"' in text, text[-300:])
+    s, h, res = D.json("GET", "/v1/jobs/%s/result" % doc["id"])
+    check(s == 200 and len(res["bifurcation"]["values"]) == 21, s)
+
+
+TESTS = [test_paper_case_over_http_equals_rotor_run, test_cache_hit_and_idempotency,
+         test_invalid_request_names_fields_by_pointer, test_validate_and_preset_equal_the_cli,
+         test_cancel_a_long_sweep_and_409_while_running, test_sse_on_a_sweep]
+
+
+def main():
+    global D
+    for p in (ROTORD, ROTOR):
+        if not os.access(p, os.X_OK):
+            return run(TESTS, "%s not built" % p)
+    D = Daemon(ROTORD, args=["--workers", "2"], token=TOKEN).start()
+    try:
+        return run([t for t in TESTS if not sys.argv[1:] or t.__name__ in sys.argv[1:]])
+    finally:
+        D.close()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
