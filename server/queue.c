@@ -379,8 +379,14 @@ int queue_task_end(queue *q, queue_task *t, api_status rc, int *failed)
         j->done_tasks++;
     else if (rc == API_EFAILED || rc == API_ENOMEM)
         j->failed = 1;
+    if (rc == API_ECANCELLED && j->status == SRV_JOB_RUNNING && t->index >= 0 &&
+        j->running_tasks == 0 && q->draining) {
+        /* Drain cancelled it: the job restarts from scratch next time. */
+        j->next_task = 0;
+        j->done_tasks = 0;
+    }
     if (j->status == SRV_JOB_DISMISSED) {
-        if (release_if_idle(q, j))
+        if (release_if_idle(q, j))   /* j is freed */
             action = QUEUE_TASK_RELEASED;
     } else if (j->running_tasks == 0 && !j->finalizing &&
                (j->failed || j->done_tasks >= j->ntasks)) {
@@ -393,12 +399,6 @@ int queue_task_end(queue *q, queue_task *t, api_status rc, int *failed)
             j->progress = p;
             job_changed(q, j);
         }
-    }
-    if (rc == API_ECANCELLED && j->status == SRV_JOB_RUNNING && t->index >= 0 &&
-        j->running_tasks == 0 && q->draining) {
-        /* Drain cancelled it: the job restarts from scratch next time. */
-        j->next_task = 0;
-        j->done_tasks = 0;
     }
     pthread_cond_broadcast(&q->idle);
     pthread_cond_signal(&q->work);

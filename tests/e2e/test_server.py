@@ -124,9 +124,19 @@ def test_sse_on_a_sweep():
     check(s == 200 and len(res["bifurcation"]["values"]) == 21, s)
 
 
+def test_daemon_exits_cleanly():
+    import signal
+    D.signal(signal.SIGTERM)
+    rc = D.wait_exit(15)
+    time.sleep(0.1)
+    bad = [l for l in D.lines if "Sanitizer" in l or "runtime error" in l]
+    check(rc == 0 and not bad, (rc, bad[:5]))
+
+
 TESTS = [test_paper_case_over_http_equals_rotor_run, test_cache_hit_and_idempotency,
          test_invalid_request_names_fields_by_pointer, test_validate_and_preset_equal_the_cli,
-         test_cancel_a_long_sweep_and_409_while_running, test_sse_on_a_sweep]
+         test_cancel_a_long_sweep_and_409_while_running, test_sse_on_a_sweep,
+         test_daemon_exits_cleanly]
 
 
 def main():

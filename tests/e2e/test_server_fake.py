@@ -427,6 +427,15 @@ def test_second_signal_exits_at_once_and_the_store_survives():
         d.close()
 
 
+def test_shared_daemon_exits_cleanly():
+    """Last: SIGTERM exits 0, and sanitizer builds report nothing."""
+    D.signal(signal.SIGTERM)
+    rc = D.wait_exit(15)
+    time.sleep(0.1)
+    bad = [l for l in D.lines if "Sanitizer" in l or "runtime error" in l]
+    check(rc == 0 and not bad, (rc, bad[:5]))
+
+
 TESTS = [test_submit_poll_result, test_cache_hit_returns_the_successful_job,
          test_idempotency_key_returns_the_same_job, test_bad_request_is_400_with_pointers,
          test_missing_or_wrong_token_is_401, test_body_too_large_is_413,
@@ -438,7 +447,8 @@ TESTS = [test_submit_poll_result, test_cache_hit_returns_the_successful_job,
          test_list_is_newest_first_and_paged, test_validate_preset_health_metrics_openapi,
          test_queue_full_is_429_with_retry_after, test_small_job_is_not_starved_by_a_big_sweep,
          test_sigkill_and_restart_completes_every_accepted_job, test_sigterm_drains_and_exits_0,
-         test_second_signal_exits_at_once_and_the_store_survives]
+         test_second_signal_exits_at_once_and_the_store_survives,
+         test_shared_daemon_exits_cleanly]
 
 
 def main():
