@@ -1,0 +1,299 @@
+/* api/task_io.c - a sweep task's result as bytes and back (api/task_io.h).
+ *
+ * Layout (all integers int64 little-endian, all doubles their binary64 bit
+ * pattern as uint64 little-endian, strings as a length then the bytes):
+ *   "RTK1" | request hash (64 hex) | analysis | task | status
+ *   | error: code, where, msg, t, speed, whirl
+ *   | n_poincare, poincare[], regime, period, p2p
+ *   | n_bins, amp[], bin_order
+ *   | n_modes, modes[] (freq, zeta, whirl), n_vecs, vecs[]
+ *   | steps, newton_iterations
+ *
+ * The result slots belong to core's rotor_sweep, which hands them out
+ * const (rotor_sweep_result); they are plain heap objects, so writing one
+ * through a cast is defined behaviour.  Its arrays are malloc'd as core
+ * itself does, so rotor_sweep_free() (or a re-run of the task) frees them.
+ */
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "api/internal.h"
+#include "api/task_io.h"
+
+#define MAGIC "RTK1"
+#define MAGIC_LEN 4
+#define HASH_LEN 64
+/* bounds a malformed blob cannot exceed (far above any real task) */
+#define MAX_ARRAY 16777216
+
+int api_job_task_portable(const api_job *job, int i)
+{
+    return job->sweep && !rotor_sweep_is_sequential(job->sweep) && i >= 0 &&
+           i < rotor_sweep_task_count(job->sweep);
+}
+
+/* ---- writing --------------------------------------------------------------- */
+
+typedef struct wbuf {
+    unsigned char *p;
+    size_t n, cap;
+    int oom;
+} wbuf;
+
+static void put_bytes(wbuf *w, const void *src, size_t n)
+{
+    if (w->oom)
+        return;
+    if (w->n + n > w->cap) {
+        size_t cap = w->cap ? w->cap : 1024;
+        while (cap < w->n + n)
+            cap *= 2;
+        unsigned char *p = realloc(w->p, cap);
+        if (!p) {
+            w->oom = 1;
+            return;
+        }
+        w->p = p;
+        w->cap = cap;
+    }
+    memcpy(w->p + w->n, src, n);
+    w->n += n;
+}
+
+static void put_u64(wbuf *w, uint64_t v)
+{
+    unsigned char b[8];
+    for (int k = 0; k < 8; k++)
+        b[k] = (unsigned char)(v >> (8 * k));
+    put_bytes(w, b, 8);
+}
+
+static void put_int(wbuf *w, long long v)
+{
+    put_u64(w, (uint64_t)v);
+}
+
+static void put_real(wbuf *w, double v)
+{
+    uint64_t bits;
+    memcpy(&bits, &v, sizeof bits);
+    put_u64(w, bits);
+}
+
+static void put_reals(wbuf *w, const double *v, size_t n)
+{
+    for (size_t k = 0; k < n; k++)
+        put_real(w, v[k]);
+}
+
+/* a NUL-terminated string held in a char[cap] */
+static void put_str(wbuf *w, const char *s, size_t cap)
+{
+    size_t n = strnlen(s, cap);
+    put_int(w, (long long)n);
+    put_bytes(w, s, n);
+}
+
+api_status api_job_task_export(const api_job *job, int i, char **blob, size_t *len)
+{
+    *blob = NULL;
+    *len = 0;
+    if (!api_job_task_portable(job, i))
+        return API_EINVALID;
+    const rotor_point_result *r = rotor_sweep_result(job->sweep, i);
+    int dof = rotor_system_dof(rotor_sweep_system(job->sweep));
+    size_t n_vecs = r->vecs ? (size_t)r->n_modes * 2 * (size_t)dof : 0;
+    wbuf w = {0};
+    put_bytes(&w, MAGIC, MAGIC_LEN);
+    put_bytes(&w, job->hash, HASH_LEN);
+    put_int(&w, job->req.analysis);
+    put_int(&w, i);
+    put_int(&w, r->status);
+    put_int(&w, r->error.code);
+    put_str(&w, r->error.where, sizeof r->error.where);
+    put_str(&w, r->error.msg, sizeof r->error.msg);
+    put_real(&w, r->error.t);
+    put_real(&w, r->error.speed);
+    put_str(&w, r->error.whirl, sizeof r->error.whirl);
+    put_int(&w, r->poincare ? r->n_poincare : 0);
+    if (r->poincare)
+        put_reals(&w, r->poincare, (size_t)r->n_poincare);
+    put_int(&w, r->regime);
+    put_int(&w, r->period);
+    put_real(&w, r->p2p);
+    put_int(&w, r->amp ? r->n_bins : 0);
+    if (r->amp)
+        put_reals(&w, r->amp, (size_t)r->n_bins);
+    put_real(&w, r->bin_order);
+    put_int(&w, r->modes ? r->n_modes : 0);
+    for (int k = 0; r->modes && k < r->n_modes; k++) {
+        put_real(&w, r->modes[k].freq);
+        put_real(&w, r->modes[k].zeta);
+        put_real(&w, r->modes[k].whirl);
+    }
+    put_int(&w, (long long)n_vecs);
+    if (n_vecs)
+        put_reals(&w, r->vecs, n_vecs);
+    put_int(&w, r->steps);
+    put_int(&w, r->newton_iterations);
+    if (w.oom) {
+        free(w.p);
+        return API_ENOMEM;
+    }
+    *blob = (char *)w.p;
+    *len = w.n;
+    return API_OK;
+}
+
+/* ---- reading --------------------------------------------------------------- */
+
+typedef struct rbuf {
+    const unsigned char *p;
+    size_t n, at;
+    int bad;
+} rbuf;
+
+static const unsigned char *take(rbuf *r, size_t n)
+{
+    if (r->bad || r->n - r->at < n) {
+        r->bad = 1;
+        return NULL;
+    }
+    const unsigned char *p = r->p + r->at;
+    r->at += n;
+    return p;
+}
+
+static uint64_t get_u64(rbuf *r)
+{
+    const unsigned char *b = take(r, 8);
+    uint64_t v = 0;
+    for (int k = 0; b && k < 8; k++)
+        v |= (uint64_t)b[k] << (8 * k);
+    return v;
+}
+
+static long long get_int(rbuf *r)
+{
+    uint64_t u = get_u64(r);
+    long long v;
+    memcpy(&v, &u, sizeof v);   /* two's complement back from the bits */
+    return v;
+}
+
+/* an int in [lo, hi] */
+static int get_bounded(rbuf *r, long long lo, long long hi)
+{
+    long long v = get_int(r);
+    if (v < lo || v > hi) {
+        r->bad = 1;
+        return 0;
+    }
+    return (int)v;
+}
+
+static double get_real(rbuf *r)
+{
+    uint64_t bits = get_u64(r);
+    double v;
+    memcpy(&v, &bits, sizeof v);
+    return v;
+}
+
+static void get_str(rbuf *r, char *dst, size_t cap)
+{
+    int n = get_bounded(r, 0, (long long)cap - 1);
+    const unsigned char *s = take(r, (size_t)n);
+    memset(dst, 0, cap);
+    if (s)
+        memcpy(dst, s, (size_t)n);
+}
+
+/* n doubles into a new array (NULL for n = 0); sets bad or *oom */
+static double *get_reals(rbuf *r, size_t n, int *oom)
+{
+    if (r->bad || n == 0)
+        return NULL;
+    if ((r->n - r->at) / 8 < n) {
+        r->bad = 1;
+        return NULL;
+    }
+    double *v = malloc(sizeof(double) * n);
+    if (!v) {
+        *oom = 1;
+        return NULL;
+    }
+    for (size_t k = 0; k < n; k++)
+        v[k] = get_real(r);
+    return v;
+}
+
+static void slot_release(rotor_point_result *s)
+{
+    free(s->poincare);
+    free(s->amp);
+    free(s->modes);
+    free(s->vecs);
+}
+
+api_status api_job_task_import(api_job *job, int i, const char *blob, size_t len)
+{
+    if (!api_job_task_portable(job, i) || !blob)
+        return API_EINVALID;
+    rbuf r = {(const unsigned char *)blob, len, 0, 0};
+    rotor_point_result t;
+    memset(&t, 0, sizeof t);
+    int oom = 0;
+    const unsigned char *magic = take(&r, MAGIC_LEN);
+    const unsigned char *hash = take(&r, HASH_LEN);
+    if (!magic || memcmp(magic, MAGIC, MAGIC_LEN) != 0 || !hash ||
+        memcmp(hash, job->hash, HASH_LEN) != 0)
+        return API_EINVALID;
+    if (get_int(&r) != (long long)job->req.analysis || get_int(&r) != i)
+        return API_EINVALID;
+    t.status = (rotor_status)get_bounded(&r, ROTOR_OK, ROTOR_ECANCELLED);
+    t.error.code = (rotor_status)get_bounded(&r, ROTOR_OK, ROTOR_ECANCELLED);
+    get_str(&r, t.error.where, sizeof t.error.where);
+    get_str(&r, t.error.msg, sizeof t.error.msg);
+    t.error.t = get_real(&r);
+    t.error.speed = get_real(&r);
+    get_str(&r, t.error.whirl, sizeof t.error.whirl);
+    t.n_poincare = get_bounded(&r, 0, MAX_ARRAY);
+    t.poincare = get_reals(&r, (size_t)t.n_poincare, &oom);
+    t.regime = (rotor_regime)get_bounded(&r, ROTOR_REGIME_PERIOD_1, ROTOR_REGIME_UNRESOLVED);
+    t.period = get_bounded(&r, 0, MAX_ARRAY);
+    t.p2p = get_real(&r);
+    t.n_bins = get_bounded(&r, 0, MAX_ARRAY);
+    t.amp = get_reals(&r, (size_t)t.n_bins, &oom);
+    t.bin_order = get_real(&r);
+    t.n_modes = get_bounded(&r, 0, 64);
+    if (t.n_modes > 0 && !r.bad && !oom) {
+        t.modes = malloc(sizeof *t.modes * (size_t)t.n_modes);
+        if (!t.modes)
+            oom = 1;
+        for (int k = 0; t.modes && k < t.n_modes; k++) {
+            t.modes[k].freq = get_real(&r);
+            t.modes[k].zeta = get_real(&r);
+            t.modes[k].whirl = get_real(&r);
+        }
+    }
+    int dof = rotor_system_dof(rotor_sweep_system(job->sweep));
+    long long n_vecs = get_int(&r);
+    if (n_vecs != 0 && n_vecs != (long long)t.n_modes * 2 * dof)
+        r.bad = 1;
+    t.vecs = get_reals(&r, (size_t)(r.bad ? 0 : n_vecs), &oom);
+    t.steps = (long)get_int(&r);
+    t.newton_iterations = (long)get_int(&r);
+    if (t.steps < 0 || t.newton_iterations < 0 || r.at != r.n)
+        r.bad = 1;
+    if (r.bad || oom) {
+        slot_release(&t);
+        return oom && !r.bad ? API_ENOMEM : API_EINVALID;
+    }
+    /* the slot is a non-const heap object of the sweep (see the top) */
+    rotor_point_result *slot = (rotor_point_result *)rotor_sweep_result(job->sweep, i);
+    slot_release(slot);
+    *slot = t;
+    return API_OK;
+}
