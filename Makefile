@@ -32,6 +32,11 @@ all: $(PROGRAMS)
 deps:
 	@deps/install.sh build run test
 
+# The engine's inner loops want the vectoriser (GCC enables it at -O2 only
+# for loops of known trip count); sanitizer builds keep their own OPT.
+CORE_OPT ?= -O3
+$(CORE_OBJ): OPT := $(if $(SAN),$(OPT),$(CORE_OPT))
+
 $(BUILD)/obj/%.o: %.c
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) -MMD -MP -c $< -o $@

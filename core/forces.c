@@ -13,7 +13,13 @@ int bearing_force(const rotor_bearing *b, double dx, double dy, double cos_c, do
                   double F[2], double J[4])
 {
     double step = 2 * M_PI / b->Nb;
-    double cs = cos(step), sn = sin(step);
+    return bearing_force_rot(b, dx, dy, cos_c, sin_c, cos(step), sin(step), F, J);
+}
+
+int bearing_force_rot(const rotor_bearing *b, double dx, double dy, double cos_c, double sin_c,
+                      double cos_step, double sin_step, double F[2], double J[4])
+{
+    double cs = cos_step, sn = sin_step;
     double c = cos_c, s = sin_c;
     double fx = 0, fy = 0, jxx = 0, jxy = 0, jyy = 0;
     int contacts = 0;

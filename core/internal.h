@@ -26,6 +26,10 @@ void beam_gyroscopic(double rho, double R, double r, double l, double G[64]);
  * balls in contact. */
 int bearing_force(const rotor_bearing *b, double dx, double dy, double cos_c, double sin_c,
                   double F[2], double J[4]);
+/* The same with cos, sin of the ball spacing 2 pi / Nb given (the
+ * integrator computes them once per run). */
+int bearing_force_rot(const rotor_bearing *b, double dx, double dy, double cos_c, double sin_c,
+                      double cos_step, double sin_step, double F[2], double J[4]);
 
 /* Rub at a disk (MODEL.md s5): force f on the disk for its displacement
  * (ex, ey) from the stator centre, tangent df/de; normal force to *Fn.

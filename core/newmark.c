@@ -27,10 +27,12 @@ typedef struct integrator {
     double omega_c[MAX_CH];   /* cage speed of bearing channels */
     double cage0[MAX_CH];     /* cage angle at t = 0 */
     double ccos[MAX_CH], csin[MAX_CH];   /* cage angle of the current step */
+    double bcos[MAX_CH], bsin[MAX_CH];   /* ball spacing 2 pi / Nb */
     double speed, dt;
     double a0, a2, a3, dtg0, dtg1;     /* Newmark coefficients */
-    double *P;       /* n x 3n: K_eff^-1 [a0 M + a1 D | a2 M + a4 D | a3 M + a5 D] */
-    double *W;       /* n x m: K_eff^-1 B^T */
+    double *P;       /* K_eff^-1 [a0 M + a1 D | a2 M + a4 D | a3 M + a5 D], n x 3n,
+                        stored by columns (see axpy_columns) */
+    double *W;       /* K_eff^-1 B^T, n x m, stored by columns */
     double S[MAX_M * MAX_M];
     double *kf;      /* K_eff^-1 f_const */
     double *uc, *us; /* K_eff^-1 of the unbalance for cos, sin of W t */
@@ -85,8 +87,8 @@ static void channel_forces(integrator *it, const double *z, double *fn_out)
         const rotor_channel *ch = &it->ch[c];
         double *F = it->F + 2 * c, *J = it->J + 4 * c;
         if (ch->kind == CHANNEL_BEARING) {
-            bearing_force(&md->bearings[ch->index], z[2 * c], z[2 * c + 1], it->ccos[c],
-                          it->csin[c], F, J);
+            bearing_force_rot(&md->bearings[ch->index], z[2 * c], z[2 * c + 1], it->ccos[c],
+                              it->csin[c], it->bcos[c], it->bsin[c], F, J);
         } else {
             const rotor_disk *d = &md->disks[ch->index];
             double f[2], Jr[4], Fn;
@@ -118,22 +120,27 @@ static void channel_z(const integrator *it, const double *x, double *z)
 }
 
 /* Solves the m x m system A d = r in place by Gaussian elimination with
- * partial pivoting (m <= 64, called every Newton iteration: no LAPACK
- * call overhead).  Returns 0, or -1 when singular. */
-static int small_solve(double *A, double *r, int m)
+ * partial pivoting; d overwrites r.  Returns 0, or -1 when singular.
+ * Inlined with constant m for the common sizes (4: two bearings; 8: two
+ * bearings and two rubbing disks) so that the compiler unrolls it: it runs
+ * in every Newton iteration. */
+static inline __attribute__((always_inline)) int solve_m(double *restrict A, double *restrict r,
+                                                         const int m)
 {
     for (int k = 0; k < m; k++) {
         int p = k;
         double best = fabs(A[k * m + k]);
-        for (int i = k + 1; i < m; i++)
-            if (fabs(A[i * m + k]) > best) {
-                best = fabs(A[i * m + k]);
+        for (int i = k + 1; i < m; i++) {
+            double v = fabs(A[i * m + k]);
+            if (v > best) {
+                best = v;
                 p = i;
             }
+        }
         if (!(best > 0))
             return -1;
         if (p != k) {
-            for (int j = 0; j < m; j++) {
+            for (int j = k; j < m; j++) {
                 double t = A[k * m + j];
                 A[k * m + j] = A[p * m + j];
                 A[p * m + j] = t;
@@ -145,20 +152,29 @@ static int small_solve(double *A, double *r, int m)
         double inv = 1 / A[k * m + k];
         for (int i = k + 1; i < m; i++) {
             double f = A[i * m + k] * inv;
-            if (f == 0)
-                continue;
             for (int j = k + 1; j < m; j++)
                 A[i * m + j] -= f * A[k * m + j];
             r[i] -= f * r[k];
         }
     }
     for (int k = m - 1; k >= 0; k--) {
-        double s = r[k];
+        double acc = r[k];
         for (int j = k + 1; j < m; j++)
-            s -= A[k * m + j] * r[j];
-        r[k] = s / A[k * m + k];
+            acc -= A[k * m + j] * r[j];
+        r[k] = acc / A[k * m + k];
     }
     return 0;
+}
+
+static int small_solve(double *A, double *r, int m)
+{
+    switch (m) {
+    case 2: return solve_m(A, r, 2);
+    case 4: return solve_m(A, r, 4);
+    case 6: return solve_m(A, r, 6);
+    case 8: return solve_m(A, r, 8);
+    default: return solve_m(A, r, m);
+    }
 }
 
 static rotor_status integrator_init(integrator *it, const rotor_system *sys, const rotor_run *run,
@@ -239,6 +255,8 @@ static rotor_status integrator_init(integrator *it, const rotor_system *sys, con
         double kappa = br->r_i / (br->R_o + br->r_i);   /* eq. (8) */
         it->omega_c[it->n_ch] = run->speed * kappa;
         it->cage0[it->n_ch] = kappa * cage_phase;
+        it->bcos[it->n_ch] = cos(2 * M_PI / br->Nb);
+        it->bsin[it->n_ch] = sin(2 * M_PI / br->Nb);
         it->n_ch++;
     }
     for (int d = 0; d < md->n_disks; d++) {
@@ -292,7 +310,7 @@ static rotor_status integrator_init(integrator *it, const rotor_system *sys, con
                 double s = 0;
                 for (int k = 0; k < n; k++)
                     s += Kinv[i * n + k] * (cm[blk] * sys->M[k * n + j] + cd[blk] * it->D[k * n + j]);
-                it->P[(size_t)i * 3 * n + blk * n + j] = s;
+                it->P[(size_t)(blk * n + j) * n + i] = s;
             }
     dense_matvec(Kinv, n, n, it->f_const, it->kf);
     if (run->unbalance) {
@@ -316,21 +334,55 @@ static rotor_status integrator_init(integrator *it, const rotor_system *sys, con
                 double w = Kinv[i * n + ch->a + q];
                 if (ch->b >= 0)
                     w -= Kinv[i * n + ch->b + q];
-                it->W[i * m + 2 * c + q] = w;
+                it->W[(size_t)(2 * c + q) * n + i] = w;
             }
     }
     for (int c = 0; c < it->n_ch; c++) {
         const rotor_channel *ch = &it->ch[c];
         for (int q = 0; q < 2; q++)
             for (int j = 0; j < m; j++) {
-                double s = it->W[(ch->a + q) * m + j];
+                double s = it->W[(size_t)j * n + ch->a + q];
                 if (ch->b >= 0)
-                    s -= it->W[(ch->b + q) * m + j];
+                    s -= it->W[(size_t)j * n + ch->b + q];
                 it->S[(2 * c + q) * m + j] = s;
             }
     }
     free(Kinv);
     return ROTOR_OK;
+}
+
+/* y[i] += sum_j A[j][i] x[j] over the cols columns of the column-stored
+ * rows x cols matrix A.  Each y[i] adds its terms in the order j = 0, 1,
+ * ..., exactly as a row-by-row dot product would, so the result is the
+ * same to the bit; but the loop over i has no dependency chain and
+ * vectorises.  On GCC an AVX2 clone is picked at load time where the CPU
+ * has it (no FMA contraction under -std=c11, so the clones agree
+ * bitwise). */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+static void axpy_columns(const double *restrict A, int rows, int cols, const double *restrict x,
+                         double sign, double *restrict y)
+{
+    int j = 0;
+    /* four columns per pass: y is loaded and stored once per four terms,
+     * which are still added one after the other */
+    for (; j + 4 <= cols; j += 4) {
+        const double *a0 = A + (size_t)j * rows, *a1 = a0 + rows, *a2 = a1 + rows, *a3 = a2 + rows;
+        double x0 = sign * x[j], x1 = sign * x[j + 1], x2 = sign * x[j + 2], x3 = sign * x[j + 3];
+        for (int i = 0; i < rows; i++) {
+            double t = y[i] + a0[i] * x0;
+            t = t + a1[i] * x1;
+            t = t + a2[i] * x2;
+            y[i] = t + a3[i] * x3;
+        }
+    }
+    for (; j < cols; j++) {
+        const double *a = A + (size_t)j * rows;
+        double xj = sign * x[j];
+        for (int i = 0; i < rows; i++)
+            y[i] += a[i] * xj;
+    }
 }
 
 /* Unbalance phase W t at step k is 2 pi k / spr: tabulated, exact. */
@@ -395,23 +447,19 @@ static rotor_status newmark_step(integrator *it, long k, rotor_error *err)
     double c, s;
     forcing_phase(it, k + 1, &c, &s);
     /* x_lin = K_eff^-1 (f + M(a0 x + a2 v + a3 a) + D(a1 x + a4 v + a5 a)) */
-    const double *P = it->P;
-    for (int i = 0; i < n; i++) {
-        const double *p = P + (size_t)i * 3 * n;
-        double acc = it->kf[i] + c * it->uc[i] + s * it->us[i];
-        for (int j = 0; j < 3 * n; j++)
-            acc += p[j] * it->xva[j];
-        it->xl[i] = acc;
-    }
+    for (int i = 0; i < n; i++)
+        it->xl[i] = it->kf[i] + c * it->uc[i] + s * it->us[i];
+    axpy_columns(it->P, n, 3 * n, it->xva, 1, it->xl);
     if (m > 0) {
         double t1 = (k + 1) * it->dt;
         double zl[MAX_M], z[MAX_M], g[MAX_M], A[MAX_M * MAX_M];
         double scale = 1e-9;
         for (int ch = 0; ch < it->n_ch; ch++) {
             const rotor_channel *q = &it->ch[ch];
-            scale = fmax(scale, fmax(fabs(x[q->a]), fabs(x[q->a + 1])));
-            if (q->b >= 0)
-                scale = fmax(scale, fmax(fabs(x[q->b]), fabs(x[q->b + 1])));
+            double u[4] = {fabs(x[q->a]), fabs(x[q->a + 1]), q->b >= 0 ? fabs(x[q->b]) : 0,
+                           q->b >= 0 ? fabs(x[q->b + 1]) : 0};
+            for (int q4 = 0; q4 < 4; q4++)
+                scale = u[q4] > scale ? u[q4] : scale;
         }
         double lim = it->tol * scale;
         channel_phase(it, t1);
@@ -450,7 +498,17 @@ static rotor_status newmark_step(integrator *it, long k, rotor_error *err)
             dmax = 0;
             for (int i = 0; i < m; i++) {
                 z[i] += g[i];
-                dmax = fmax(dmax, fabs(g[i]));
+                double d = fabs(g[i]);
+                dmax = d > dmax ? d : dmax;
+            }
+            /* F(z + dz) = F(z) + J dz + O(dz^2): with |dz| at the
+             * tolerance the remainder is ~1e-20 relative, below rounding,
+             * so the converged forces need no new evaluation */
+            for (int ch = 0; ch < it->n_ch; ch++) {
+                const double *J = it->J + 4 * ch;
+                double d0 = g[2 * ch], d1 = g[2 * ch + 1];
+                it->F[2 * ch] += J[0] * d0 + J[1] * d1;
+                it->F[2 * ch + 1] += J[2] * d0 + J[3] * d1;
             }
             if (!(dmax == dmax))
                 break;
@@ -469,14 +527,7 @@ static rotor_status newmark_step(integrator *it, long k, rotor_error *err)
                               "Newton did not converge in %d iterations at t = %.6g s (speed %g rad/s): last correction %.3g m, tolerance %.3g m",
                               it->max_iter, t1, it->speed, dmax, lim);
         }
-        channel_forces(it, z, NULL);
-        for (int i = 0; i < n; i++) {
-            const double *w = it->W + i * m;
-            double acc = it->xl[i];
-            for (int j = 0; j < m; j++)
-                acc -= w[j] * it->F[j];
-            it->xl[i] = acc;
-        }
+        axpy_columns(it->W, n, m, it->F, -1, it->xl);
     }
     /* a_new = a0 (x_new - x) - a2 v - a3 a;  v_new = v + dt((1-g) a + g a_new) */
     for (int i = 0; i < n; i++) {
@@ -496,6 +547,13 @@ static rotor_status check_state(const integrator *it, long k, rotor_error *err)
 {
     const rotor_system *sys = it->sys;
     const double *x = it->xva, *v = it->xva + it->n;
+    /* fast path: one comparison per DOF; !(|x| <= bound) is also true for
+     * NaN, and a non-finite velocity makes x non-finite a step later */
+    int ok = 1;
+    for (int i = 0; i < it->n; i++)
+        ok &= fabs(x[i]) <= it->bound || (i < sys->n_shaft && (i % 4) >= 2 && isfinite(x[i]));
+    if (ok)
+        return ROTOR_OK;
     int bad = -1;
     double worst = 0;
     for (int i = 0; i < it->n; i++) {
