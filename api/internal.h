@@ -10,6 +10,7 @@
 
 #include <jansson.h>
 #include <math.h>
+#include <pthread.h>
 
 #include "api/job.h"
 #include "core/analysis.h"
@@ -185,7 +186,11 @@ struct api_job {
     api_request req;
     char *canonical;                  /* owned: canonical normalised request */
     char hash[65];
-    rotor_sweep *sweep;               /* sweeps */
+    pthread_mutex_t lock;             /* guards making the sweep */
+    int lock_ok;
+    rotor_sweep *sweep;               /* sweeps: made by the first task */
+    int sweep_failed;                 /* its base system failed: status, err */
+    unsigned char *task_done;         /* per sweep task: ran to its end */
     /* response: the task's system, run and spectra */
     rotor_system *sys;
     rotor_response resp;

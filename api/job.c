@@ -4,6 +4,7 @@
  * per value, run by core's rotor_sweep; each task writes only its own
  * result slot, so distinct tasks may run on distinct threads.
  */
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -59,34 +60,12 @@ api_status api_job_create(const char *text, size_t len, api_job **job, char **pr
     if (!j->canonical || api_sha256_hex(j->canonical, strlen(j->canonical), j->hash) != 0)
         goto fail;
     if (j->req.analysis != ROTOR_ANALYSIS_RESPONSE) {
-        rotor_sweep_config cfg = {
-            .analysis = j->req.analysis,
-            .continuation = j->req.continuation,
-            .dof = j->req.dof,
-            .max_order = j->req.max_order,
-            .max_modes = API_CAMPBELL_MODES,
-        };
-        rotor_error err;
-        memset(&err, 0, sizeof err);
-        /* ctx = the job's own param: it lives as long as the sweep */
-        rotor_status rs = rotor_sweep_create(&cfg, &j->req.base, j->req.values, j->req.n_values,
-                                             api_param_apply, &j->req.param, &j->sweep, &err);
-        if (rs == ROTOR_ENOMEM)
+        j->task_done = calloc((size_t)j->req.n_values, 1);
+        if (!j->task_done)
             goto fail;
-        if (rs != ROTOR_OK && rs != ROTOR_EINVAL) {
-            /* the base system could not be built (static equilibrium, modal
-             * problem): the request is well-formed, the run cannot be made */
-            *problem = api_problem_dump(api_problem_run_failed(&err));
-            st = *problem ? API_EFAILED : API_ENOMEM;
-            goto fail;
-        }
-        if (rs != ROTOR_OK) {
-            api_errors_add(&e, "/sweep", "%s", err.msg);
-            *problem = api_problem_invalid("the sweep cannot be set up", &e);
-            st = *problem ? API_EINVALID : API_ENOMEM;
-            goto fail;
-        }
     }
+    pthread_mutex_init(&j->lock, NULL);
+    j->lock_ok = 1;
     json_decref(norm);
     json_decref(doc);
     api_errors_release(&e);
@@ -105,6 +84,9 @@ void api_job_free(api_job *job)
     if (!job)
         return;
     rotor_sweep_free(job->sweep);
+    free(job->task_done);
+    if (job->lock_ok)
+        pthread_mutex_destroy(&job->lock);
     for (int k = 0; k < job->n_spec; k++) {
         rotor_spectrum_free(&job->spec_x[k]);
         rotor_spectrum_free(&job->spec_y[k]);
@@ -133,12 +115,12 @@ const char *api_job_analysis(const api_job *job)
 
 int api_job_task_count(const api_job *job)
 {
-    return job->sweep ? rotor_sweep_task_count(job->sweep) : 1;
+    return job->req.analysis == ROTOR_ANALYSIS_RESPONSE ? 1 : job->req.n_values;
 }
 
 int api_job_is_sequential(const api_job *job)
 {
-    return job->sweep ? rotor_sweep_is_sequential(job->sweep) : 0;
+    return job->req.analysis != ROTOR_ANALYSIS_RESPONSE && job->req.continuation;
 }
 
 typedef struct progress_ctx {
@@ -212,20 +194,57 @@ out:
     return status_of(st);
 }
 
+/* The sweep is made by the first task, not by api_job_create: building its
+ * base system (static equilibrium, modal problem) is work, and its failure
+ * is a run failure (422) like a response's, not a bad request.  Under the
+ * job lock because the first tasks may start on several threads at once. */
+static rotor_status ensure_sweep(api_job *job)
+{
+    pthread_mutex_lock(&job->lock);
+    if (!job->sweep && !job->sweep_failed) {
+        rotor_sweep_config cfg = {
+            .analysis = job->req.analysis,
+            .continuation = job->req.continuation,
+            .dof = job->req.dof,
+            .max_order = job->req.max_order,
+            .max_modes = API_CAMPBELL_MODES,
+        };
+        memset(&job->err, 0, sizeof job->err);
+        /* ctx = the job's own param: it lives as long as the sweep */
+        job->status = rotor_sweep_create(&cfg, &job->req.base, job->req.values,
+                                         job->req.n_values, api_param_apply, &job->req.param,
+                                         &job->sweep, &job->err);
+        if (job->status != ROTOR_OK) {
+            job->sweep_failed = 1;
+            if (job->err.code == ROTOR_OK)
+                job->err.code = job->status;
+        }
+    }
+    rotor_status st = job->sweep_failed ? job->status : ROTOR_OK;
+    pthread_mutex_unlock(&job->lock);
+    return st;
+}
+
 api_status api_job_run_task(api_job *job, int i, const volatile int *cancel,
                             api_progress_fn progress, void *ctx)
 {
     if (i < 0 || i >= api_job_task_count(job))
         return API_EFAILED;
-    if (!job->sweep)
+    if (job->req.analysis == ROTOR_ANALYSIS_RESPONSE)
         return run_response(job, cancel, progress, ctx);
+    rotor_status st = ensure_sweep(job);
+    if (st != ROTOR_OK)
+        return status_of(st);
     rotor_error err;
     memset(&err, 0, sizeof err);
     if (progress)
         progress(ctx, i, 0.0);
-    rotor_status st = rotor_sweep_run_task(job->sweep, i, cancel, &err);
-    if (progress && st == ROTOR_OK)
-        progress(ctx, i, 1.0);
+    st = rotor_sweep_run_task(job->sweep, i, cancel, &err);
+    if (st == ROTOR_OK) {
+        job->task_done[i] = 1;   /* each task writes only its own slot */
+        if (progress)
+            progress(ctx, i, 1.0);
+    }
     return status_of(st);
 }
 

@@ -32,10 +32,8 @@ typedef enum api_status {
  * bytes, duplicate keys rejected).  On API_OK *job is set; otherwise
  * *problem receives a problem document (RFC 9457, "errors" with JSON
  * pointers) that the caller frees.  Allocates *job: free with api_job_free.
- * API_EINVALID: a 400 invalid-request problem.  API_EFAILED: the request is
- * valid but a sweep's base system cannot be built (static equilibrium or
- * modal problem failed); *problem is a 422 run-failed document.
- * API_ENOMEM: *problem may be NULL. */
+ * API_EINVALID: a 400 invalid-request problem.  API_ENOMEM: *problem may be
+ * NULL.  No physics runs here: validation is cheap. */
 api_status api_job_create(const char *text, size_t len, api_job **job, char **problem);
 void api_job_free(api_job *job);
 
@@ -54,8 +52,9 @@ int api_job_is_sequential(const api_job *job);
 typedef void (*api_progress_fn)(void *ctx, int task, double fraction);
 
 /* Runs task i.  cancel (may be NULL) is polled; returns API_OK,
- * API_ECANCELLED, or API_EFAILED (a response run failed: the job fails;
- * a failed sweep point is data in the result and returns API_OK). */
+ * API_ECANCELLED, or API_EFAILED (a response run failed, or a sweep's base
+ * system could not be built: the job fails and api_job_result gives the
+ * problem; a failed sweep point is data in the result and returns API_OK). */
 api_status api_job_run_task(api_job *job, int i, const volatile int *cancel,
                             api_progress_fn progress, void *ctx);
 

@@ -456,7 +456,13 @@ api_status api_result_build(api_job *job, double wall_s, char **result, char **p
     builder b = {0, ""};
     json_t *doc = NULL, *failures = NULL;
     api_status st = API_ENOMEM;
-    if (!job->sweep) {
+    if (job->req.analysis != ROTOR_ANALYSIS_RESPONSE) {
+        if (job->sweep_failed)
+            return failed(&job->err, problem);
+        for (int i = 0; i < job->req.n_values; i++)
+            if (!job->sweep || !job->task_done[i])
+                return internal("a sweep task has not run", problem);
+    } else {
         if (!job->done)
             return internal("the response task has not run", problem);
         if (job->status != ROTOR_OK)

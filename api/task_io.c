@@ -13,6 +13,11 @@
  * const (rotor_sweep_result); they are plain heap objects, so writing one
  * through a cast is defined behaviour.  Its arrays are malloc'd as core
  * itself does, so rotor_sweep_free() (or a re-run of the task) frees them.
+ *
+ * Where api/job.c makes the sweep lazily (with the first task run) and
+ * records each task's end in job->task_done, mk/mpi.mk defines
+ * API_JOB_TASK_DONE for this file; an import then needs one task of the
+ * job to have run in this process first (the sweep exists).
  */
 #include <stdint.h>
 #include <stdlib.h>
@@ -29,8 +34,8 @@
 
 int api_job_task_portable(const api_job *job, int i)
 {
-    return job->sweep && !rotor_sweep_is_sequential(job->sweep) && i >= 0 &&
-           i < rotor_sweep_task_count(job->sweep);
+    return job->req.analysis != ROTOR_ANALYSIS_RESPONSE && !api_job_is_sequential(job) &&
+           i >= 0 && i < api_job_task_count(job);
 }
 
 /* ---- writing --------------------------------------------------------------- */
@@ -99,7 +104,7 @@ api_status api_job_task_export(const api_job *job, int i, char **blob, size_t *l
 {
     *blob = NULL;
     *len = 0;
-    if (!api_job_task_portable(job, i))
+    if (!api_job_task_portable(job, i) || !job->sweep)
         return API_EINVALID;
     const rotor_point_result *r = rotor_sweep_result(job->sweep, i);
     int dof = rotor_system_dof(rotor_sweep_system(job->sweep));
@@ -239,7 +244,7 @@ static void slot_release(rotor_point_result *s)
 
 api_status api_job_task_import(api_job *job, int i, const char *blob, size_t len)
 {
-    if (!api_job_task_portable(job, i) || !blob)
+    if (!api_job_task_portable(job, i) || !job->sweep || !blob)
         return API_EINVALID;
     rbuf r = {(const unsigned char *)blob, len, 0, 0};
     rotor_point_result t;
@@ -295,5 +300,8 @@ api_status api_job_task_import(api_job *job, int i, const char *blob, size_t len
     rotor_point_result *slot = (rotor_point_result *)rotor_sweep_result(job->sweep, i);
     slot_release(slot);
     *slot = t;
+#ifdef API_JOB_TASK_DONE
+    job->task_done[i] = 1;
+#endif
     return API_OK;
 }

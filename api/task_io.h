@@ -28,11 +28,14 @@ int api_job_task_portable(const api_job *job, int i);
 
 /* Serialises the result of task i, which must have run to its end
  * (api_job_run_task returned API_OK).  Allocates *blob (free() it) of *len
- * bytes.  API_EINVALID: the task is not portable; API_ENOMEM. */
+ * bytes.  API_EINVALID: the task is not portable (or nothing of the sweep
+ * ran here); API_ENOMEM. */
 api_status api_job_task_export(const api_job *job, int i, char **blob, size_t *len);
 
 /* Stores a blob from api_job_task_export of a job made from the same
- * request as task i's result, replacing whatever the slot held.
+ * request as task i's result, replacing whatever the slot held.  Call it
+ * on the thread that will call api_job_result, with no task running, and
+ * after at least one task of this job ran here (its sweep exists).
  * API_EINVALID: not portable, or the blob is malformed or belongs to
  * another task or analysis (the slot is left as it was); API_ENOMEM. */
 api_status api_job_task_import(api_job *job, int i, const char *blob, size_t len);

@@ -711,6 +711,35 @@ static void test_diverging_run_fails_with_problem(void **state)
     api_job_free(job);
 }
 
+static void test_sweep_without_support_fails_at_run_not_validation(void **state)
+{
+    (void)state;
+    /* bearings of zero stiffness leave the rotor free: K is singular */
+    const char *req = "{\"analysis\":\"bifurcation\",\"sweep\":{\"values\":[1000,2000]},"
+                      "\"model\":{\"bearings\":{\"bearing1\":{\"type\":\"linear\",\"kxx\":0,"
+                      "\"kyy\":0,\"cxx\":0,\"cyy\":0},\"bearing2\":{\"type\":\"linear\","
+                      "\"kxx\":0,\"kyy\":0,\"cxx\":0,\"cyy\":0}}}}";
+    api_job *job = NULL;
+    char *problem = NULL, *result = NULL;
+    assert_int_equal(api_job_create(req, strlen(req), &job, &problem), API_OK);
+    assert_int_equal(api_job_task_count(job), 2);
+    /* before any task ran there is no result */
+    assert_int_equal(api_job_result(job, 0, &result, &problem), API_EFAILED);
+    assert_null(result);
+    free(problem);
+    problem = NULL;
+    assert_int_equal(api_job_run_task(job, 1, NULL, NULL, NULL), API_EFAILED);
+    assert_int_equal(api_job_run_task(job, 0, NULL, NULL, NULL), API_EFAILED);
+    assert_int_equal(api_job_result(job, 0, &result, &problem), API_EFAILED);
+    json_error_t jerr;
+    json_t *doc = json_loads(problem, 0, &jerr);
+    assert_string_equal(str_at(doc, "type"), "urn:rotord:run-failed");
+    assert_int_equal(json_integer_value(at(doc, "status")), 422);
+    json_decref(doc);
+    free(problem);
+    api_job_free(job);
+}
+
 static void test_waterfall_sweep_result(void **state)
 {
     (void)state;
@@ -753,6 +782,7 @@ int main(void)
         cmocka_unit_test(test_pointer_escapes_tilde_and_slash),
         cmocka_unit_test(test_response_result_document),
         cmocka_unit_test(test_diverging_run_fails_with_problem),
+        cmocka_unit_test(test_sweep_without_support_fails_at_run_not_validation),
         cmocka_unit_test(test_waterfall_sweep_result),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
