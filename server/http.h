@@ -30,8 +30,8 @@ typedef struct srv_app {
     store *st;
     queue *q;
     srv_auth *auth;            /* NULL: no token file, /v1/ is open */
-    volatile int draining;
-    volatile int workers_up;
+    _Atomic int draining;      /* set once by main, read by handlers */
+    _Atomic int workers_up;
     int workers;
     char *openapi;             /* api/openapi.json text, or NULL */
     size_t openapi_len;

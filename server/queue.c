@@ -254,7 +254,7 @@ int queue_dismiss(queue *q, const char *id)
         return j != NULL;
     }
     j->status = SRV_JOB_DISMISSED;
-    j->cancel = 1;
+    __atomic_store_n(&j->cancel, 1, __ATOMIC_RELEASE);
     job_changed(q, j);
     release_if_idle(q, j);
     pthread_mutex_unlock(&q->lock);
@@ -436,7 +436,7 @@ void queue_drain(queue *q, int grace_ms, void (*requeue)(void *, const char *), 
         if (!cancelled && srv_mono_ms() >= end) {
             for (queue_job *j = q->head; j != NULL; j = j->next)
                 if (j->running_tasks > 0)
-                    j->cancel = 1;
+                    __atomic_store_n(&j->cancel, 1, __ATOMIC_RELEASE);
             cancelled = 1;
         }
         struct timespec ts;

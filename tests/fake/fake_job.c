@@ -163,7 +163,7 @@ api_status api_job_run_task(api_job *job, int i, const volatile int *cancel,
     const int step_ms = 10;
     int steps = job->ms / step_ms;
     for (int s = 0; s < steps; s++) {
-        if (cancel != NULL && *cancel)
+        if (cancel != NULL && __atomic_load_n((const int *)cancel, __ATOMIC_ACQUIRE))
             return API_ECANCELLED;
         struct timespec ts = {0, step_ms * 1000000L};
         nanosleep(&ts, NULL);
