@@ -48,8 +48,9 @@ static int g_rank;
 static void usage(void)
 {
     if (g_rank == 0)
-        fprintf(stderr, "usage: mpirun -np N rotor-sweep REQ.json [-o OUT.json] [--progress]\n"
-                        "REQ.json may be - for stdin (read by rank 0).\n");
+        fprintf(stderr, "usage: mpirun -np N rotor-sweep REQ.json [-o OUT.json] [--progress] [-v]\n"
+                        "REQ.json may be - for stdin (read by rank 0).  -v: tasks per rank\n"
+                        "and wall time on stderr at the end.\n");
 }
 
 static double now_s(void)
@@ -209,6 +210,7 @@ typedef struct shared {
     volatile int cancel;      /* raised on the first failure */
     char **blob;              /* per task: a worker's export (owned) */
     size_t *len;
+    int local;                /* tasks run by rank 0 */
 } shared;
 
 static int take_task(shared *s)
@@ -230,19 +232,24 @@ static void task_done(shared *s, api_status st)
     pthread_mutex_unlock(&s->lock);
 }
 
-/* rank 0's compute thread: no MPI calls */
+/* rank 0's compute thread: no MPI calls.  Task 0 is kept for it (see
+ * run_master), so that this process has run a task of the job before it
+ * imports the others. */
 static void *local_worker(void *arg)
 {
     shared *s = arg;
-    int i;
-    while ((i = take_task(s)) >= 0)
+    int i = 0;
+    do {
         task_done(s, api_job_run_task(s->job, i, &s->cancel, NULL, NULL));
+        s->local++;
+    } while ((i = take_task(s)) >= 0);
     return NULL;
 }
 
-static api_status run_master(api_job *job, int size, int compute, progress *pg)
+static api_status run_master(api_job *job, int size, int compute, progress *pg, int *per_rank)
 {
-    shared s = {.job = job, .n_tasks = api_job_task_count(job), .status = API_OK};
+    /* task 0 is rank 0's own, the workers are dealt 1, 2, ... */
+    shared s = {.job = job, .n_tasks = api_job_task_count(job), .next = 1, .status = API_OK};
     s.blob = calloc((size_t)s.n_tasks, sizeof *s.blob);
     s.len = calloc((size_t)s.n_tasks, sizeof *s.len);
     if (!s.blob || !s.len) {
@@ -303,6 +310,8 @@ static api_status run_master(api_job *job, int size, int compute, progress *pg)
                     }
                 }
                 task_done(&s, ast);
+                if (per_rank)
+                    per_rank[mst.MPI_SOURCE]++;
             }
         }
         int next = take_task(&s);
@@ -315,9 +324,11 @@ static api_status run_master(api_job *job, int size, int compute, progress *pg)
         MPI_Abort(MPI_COMM_WORLD, EXIT_RUN_FAILED);
     if (threaded)
         pthread_join(tid, NULL);
-    else if (!s.cancel) /* no compute thread: the main thread finishes the rest */
+    else   /* no compute thread: task 0 and what is left run here now */
         local_worker(&s);
     progress_show(pg, s.finished, s.n_tasks, (double)s.finished / s.n_tasks);
+    if (per_rank)
+        per_rank[0] = s.local;
     for (int i = 0; s.blob && i < s.n_tasks; i++) {
         if (s.blob[i] && s.status == API_OK) {
             api_status st = api_job_task_import(job, i, s.blob[i], s.len[i]);
@@ -424,12 +435,14 @@ static char *share_request(const char *path, size_t *len, int *code)
 static int run(int argc, char **argv, int size, int funneled)
 {
     const char *in = NULL, *out = NULL;
-    int show_lines = 0;
+    int show_lines = 0, verbose = 0;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "-o") == 0 && i + 1 < argc) {
             out = argv[++i];
         } else if (strcmp(argv[i], "--progress") == 0) {
             show_lines = 1;
+        } else if (strcmp(argv[i], "-v") == 0) {
+            verbose = 1;
         } else if (!in) {
             in = argv[i];
         } else {
@@ -473,11 +486,22 @@ static int run(int argc, char **argv, int size, int funneled)
     }
     progress pg = {isatty(2) ? 1 : show_lines ? 2 : 0, -1, api_job_analysis(job)};
     char *result = NULL;
+    int *per_rank = verbose ? calloc((size_t)size, sizeof *per_rank) : NULL;
     double t0 = now_s();
-    st = parallel ? run_master(job, size, funneled, &pg) : run_alone(job, &pg);
+    st = parallel ? run_master(job, size, funneled, &pg, per_rank) : run_alone(job, &pg);
+    double wall = now_s() - t0;
     progress_end(&pg);
+    if (verbose) {
+        fprintf(stderr, "rotor-sweep: %d tasks, %d rank%s, %s, %.3f s; tasks per rank:",
+                api_job_task_count(job), size, size == 1 ? "" : "s",
+                parallel ? "dealt dynamically" : "run on rank 0", wall);
+        for (int k = 0; per_rank && k < size; k++)
+            fprintf(stderr, " %d", parallel ? per_rank[k] : k == 0 ? api_job_task_count(job) : 0);
+        fputc('\n', stderr);
+    }
+    free(per_rank);
     if (st == API_OK || st == API_EFAILED)   /* a failed run has its problem */
-        st = api_job_result(job, now_s() - t0, &result, &problem);
+        st = api_job_result(job, wall, &result, &problem);
     if (st == API_OK) {
         if (write_text(out, result) != 0) {
             fprintf(stderr, "rotor-sweep: cannot write %s: %s\n", out ? out : "stdout",
