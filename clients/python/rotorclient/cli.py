@@ -1,0 +1,227 @@
+"""python3 -m rotorclient: rotord from the shell.
+
+    python3 -m rotorclient submit REQ.json [--wait] [-o RESULT.json]
+    python3 -m rotorclient status ID | wait ID | result ID [-o F] | cancel ID
+    python3 -m rotorclient list [--status S] [--limit N]
+    python3 -m rotorclient events ID | validate REQ.json | preset
+    python3 -m rotorclient batch (--jsonl F | --grid K=V1,V2 ...) [--base REQ] -o DIR
+    python3 -m rotorclient plot RESULT.json|ID [-o DIR] [--kind orbit,spectrum,...]
+
+The daemon is --url (default $ROTORD_URL or http://127.0.0.1:8080), the
+token --token (default $ROTORD_TOKEN).  REQ may be "-" for stdin.  Exit
+status: 0 ok, 1 failed job or error, 2 invalid request or usage, 3
+matplotlib missing.
+"""
+import argparse
+import json
+import os
+import sys
+
+from . import batch as batch_mod
+from .client import DEFAULT_URL, Client
+from .errors import BadRequest, RotordError
+
+
+def read_json(path):
+    """A JSON document from a file, or stdin for "-"."""
+    if path == "-":
+        return json.load(sys.stdin)
+    with open(path, encoding="utf-8") as f:
+        return json.load(f)
+
+
+def emit(doc, out=None):
+    """Writes a JSON document to the file out, or pretty to stdout."""
+    if out:
+        with open(out, "w", encoding="utf-8") as f:
+            json.dump(doc, f)
+    else:
+        json.dump(doc, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+
+
+def show_progress(job):
+    """Progress on stderr while waiting, redrawn on a terminal."""
+    if sys.stderr.isatty():
+        sys.stderr.write("\r%s %s %3d%% " % (job["id"][:8], job["status"], job.get("progress", 0)))
+        if job["status"] in ("successful", "failed", "dismissed"):
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def wait_and_report(c, job_id, timeout):
+    job = c.wait(job_id, timeout=timeout, on_update=show_progress)
+    if job["status"] != "successful":
+        emit(job)
+        return None
+    return job
+
+
+def cmd_submit(c, a):
+    job = c.submit(read_json(a.request), idempotency_key=a.idempotency_key)
+    if not a.wait:
+        emit(job)
+        return 0
+    if job["status"] != "successful" and wait_and_report(c, job["id"], a.timeout) is None:
+        return 1
+    emit(c.result(job["id"]), a.output)
+    return 0
+
+
+def cmd_status(c, a):
+    emit(c.status(a.id))
+    return 0
+
+
+def cmd_wait(c, a):
+    job = c.wait(a.id, timeout=a.timeout, on_update=show_progress)
+    emit(job)
+    return 0 if job["status"] == "successful" else 1
+
+
+def cmd_result(c, a):
+    emit(c.result(a.id), a.output)
+    return 0
+
+
+def cmd_cancel(c, a):
+    emit(c.cancel(a.id))
+    return 0
+
+
+def cmd_list(c, a):
+    emit(c.list(status=a.status, limit=a.limit, after=a.after))
+    return 0
+
+
+def cmd_events(c, a):
+    for ev in c.events(a.id):
+        print("%s %s" % (ev.event, json.dumps(ev.data)), flush=True)
+    return 0
+
+
+def cmd_validate(c, a):
+    emit(c.validate(read_json(a.request)))
+    return 0
+
+
+def cmd_preset(c, a):
+    emit(c.preset(a.name))
+    return 0
+
+
+def cmd_batch(c, a):
+    if bool(a.jsonl) == bool(a.grid):
+        raise SystemExit("batch: give either --jsonl FILE or --grid KEY=V1,V2 ...")
+    if a.jsonl:
+        items = batch_mod.read_jsonl(a.jsonl)
+    else:
+        base = json.loads(a.base) if a.base.lstrip().startswith("{") else read_json(a.base)
+        items = batch_mod.grid(base, a.grid)
+    rows = batch_mod.run_batch(c, items, a.output, concurrency=a.concurrency,
+                               retry_for=a.retry_for, timeout=a.timeout)
+    bad = [r for r in rows if r.get("status") != "successful"]
+    print("%d requests: %d successful, %d not; results and summary.csv in %s"
+          % (len(rows), len(rows) - len(bad), len(bad), a.output), file=sys.stderr)
+    for r in bad:
+        print("  %s: %s %s" % (r["name"], r.get("status"), r.get("error", "")), file=sys.stderr)
+    return 1 if bad else 0
+
+
+def cmd_plot(c, a):
+    from . import plot
+    if os.path.exists(a.source):
+        result = read_json(a.source)
+        stem = os.path.splitext(os.path.basename(a.source))[0]
+    else:
+        result = c.result(a.source)
+        stem = a.source[:8]
+    kinds = [k for k in (a.kind or "").split(",") if k]
+    try:
+        paths = plot.plot_result(result, a.output, stem, kinds)
+    except plot.MatplotlibMissing as e:
+        print(e, file=sys.stderr)
+        return 3
+    for p in paths:
+        print(p)
+    return 0
+
+
+def parser():
+    p = argparse.ArgumentParser(prog="python3 -m rotorclient",
+                                description="Client of rotord, the rotor dynamics service.")
+    p.add_argument("--url", default=os.environ.get("ROTORD_URL") or DEFAULT_URL,
+                   help="daemon URL (default $ROTORD_URL or %(default)s)")
+    p.add_argument("--token", default=None, help="bearer token (default $ROTORD_TOKEN)")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("submit", help="submit a request document")
+    s.add_argument("request", help="request JSON file, - for stdin")
+    s.add_argument("--wait", action="store_true", help="wait and print the result")
+    s.add_argument("-o", "--output", help="with --wait: write the result here")
+    s.add_argument("--timeout", type=float, help="with --wait: give up after S seconds")
+    s.add_argument("--idempotency-key", help="same key, same job on a retry")
+    s.set_defaults(fn=cmd_submit)
+
+    for name, fn, text in (("status", cmd_status, "job status"),
+                           ("result", cmd_result, "result document"),
+                           ("cancel", cmd_cancel, "cancel or forget a job"),
+                           ("events", cmd_events, "follow the job's events (SSE)"),
+                           ("wait", cmd_wait, "wait until the job ends")):
+        s = sub.add_parser(name, help=text)
+        s.add_argument("id")
+        if name == "result":
+            s.add_argument("-o", "--output", help="write to this file")
+        if name == "wait":
+            s.add_argument("--timeout", type=float, help="give up after S seconds")
+        s.set_defaults(fn=fn)
+
+    s = sub.add_parser("list", help="list jobs, newest first")
+    s.add_argument("--status")
+    s.add_argument("--limit", type=int)
+    s.add_argument("--after", help="the 'next' cursor of the previous page")
+    s.set_defaults(fn=cmd_list)
+
+    s = sub.add_parser("validate", help="print the normalised request")
+    s.add_argument("request")
+    s.set_defaults(fn=cmd_validate)
+
+    s = sub.add_parser("preset", help="print a preset model")
+    s.add_argument("name", nargs="?", default="paper")
+    s.set_defaults(fn=cmd_preset)
+
+    s = sub.add_parser("batch", help="run many requests, one result file each")
+    s.add_argument("--jsonl", help="JSON Lines file, one request per line")
+    s.add_argument("--grid", nargs="+", metavar="KEY=V1,V2",
+                   help="parameter grid, e.g. attitude=pitch,yaw G=2.5,5 rub=on,off")
+    s.add_argument("--base", default='{"analysis":"response"}',
+                   help="base request of the grid: a file or inline JSON (default %(default)s)")
+    s.add_argument("-o", "--output", default="batch-out", help="directory (default %(default)s)")
+    s.add_argument("-j", "--concurrency", type=int, default=4,
+                   help="jobs in flight (default %(default)s)")
+    s.add_argument("--retry-for", type=float, default=300,
+                   help="keep retrying an unreachable daemon this long (default %(default)s s)")
+    s.add_argument("--timeout", type=float, help="per job: give up after S seconds")
+    s.set_defaults(fn=cmd_batch)
+
+    s = sub.add_parser("plot", help="PNG plots of a result (needs matplotlib)")
+    s.add_argument("source", help="result JSON file, or a job id to fetch")
+    s.add_argument("-o", "--output", default=".", help="directory (default: here)")
+    s.add_argument("--kind", help="comma list of orbit,spectrum,bifurcation,waterfall,campbell")
+    s.set_defaults(fn=cmd_plot)
+    return p
+
+
+def main(argv=None):
+    a = parser().parse_args(argv)
+    c = Client(a.url, token=a.token)
+    try:
+        return a.fn(c, a)
+    except BadRequest as e:
+        print("rotorclient: %s" % e, file=sys.stderr)
+        return 2
+    except (RotordError, TimeoutError, ValueError, OSError) as e:
+        print("rotorclient: %s" % e, file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130

@@ -1,0 +1,267 @@
+"""rotorclient (clients/python) against a real rotord: the Client calls,
+the typed exceptions, SSE, the CLI, a batch that survives a daemon restart,
+and the plots.  Stdlib only; the plot test runs /usr/bin/python3 when it
+has matplotlib and is skipped (reported) otherwise."""
+import csv
+import glob
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import uuid
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.join(HERE, "..", "..")
+CLIENT_PATH = os.path.join(ROOT, "clients", "python")
+sys.path.insert(0, os.path.join(HERE, "..", "fake"))
+sys.path.insert(0, CLIENT_PATH)
+from harness import BUILD, Daemon, check, run  # noqa: E402
+import rotorclient  # noqa: E402
+from rotorclient import batch  # noqa: E402
+
+ROTORD = os.path.join(BUILD, "rotord")
+TOKEN = "t0k3n-" + uuid.uuid4().hex
+SMALL = {"transient_revs": 20, "record_revs": 16, "steps_per_rev": 64}
+PAPER = {"analysis": "response", "speed": 2400, "attitude": "pitch", "G": 5,
+         "rub": {"disk1": True, "disk2": True}, "solver": SMALL}
+# A sweep that runs for many seconds on 2 workers (cancelled by the tests).
+LONG = {"analysis": "bifurcation", "sweep": {"param": "speed", "from": 500, "to": 3000,
+                                             "step": 5}}
+D = None
+
+
+def client(token=TOKEN):
+    return rotorclient.Client("http://127.0.0.1:%d" % D.port, token=token)
+
+
+def cli(*args, python=sys.executable, env=None, timeout=120):
+    e = dict(os.environ, PYTHONPATH=CLIENT_PATH, ROTORD_URL="http://127.0.0.1:%d" % D.port,
+             ROTORD_TOKEN=TOKEN)
+    e.update(env or {})
+    p = subprocess.run([python, "-m", "rotorclient"] + list(args), capture_output=True,
+                       text=True, env=e, timeout=timeout)
+    return p.returncode, p.stdout, p.stderr
+
+
+def raises(cls, fn):
+    try:
+        fn()
+    except cls as e:
+        return e
+    raise AssertionError("expected %s" % cls.__name__)
+
+
+def test_submit_wait_result():
+    c = client()
+    job = c.submit(PAPER)
+    check(len(job["id"]) == 32 and job["status"] in ("accepted", "running", "successful"), job)
+    seen = []
+    done = c.wait(job["id"], timeout=30, on_update=seen.append)
+    check(done["status"] == "successful" and done["progress"] == 100, done)
+    check(seen and seen[-1]["status"] == "successful", seen)
+    res = c.result(job["id"])
+    check(res["schema"] == "rotor-result/1", res.keys())
+    check(res["request_hash"] == done["request_hash"])
+    check(res["orbit"][0]["node"] == "disk1" and len(res["orbit"][0]["x"]) > 100)
+    check(res["spectrum"][0]["order"][-1] > 1)
+    again = c.submit(PAPER)
+    check(again.get("cached") is True and again["status"] == "successful", again)
+    check(c.status(job["id"])["status"] == "successful")
+    ids = [j["id"] for j in c.list(limit=50)["jobs"]]
+    check(job["id"] in ids, ids)
+
+
+def test_problem_exceptions():
+    c = client()
+    e = raises(rotorclient.BadRequest,
+               lambda: c.submit({"analysis": "nope", "G": -1, "speedd": 1}))
+    check(e.status == 400 and e.problem["type"] == "urn:rotord:invalid-request", e.problem)
+    pointers = sorted(x["pointer"] for x in e.errors)
+    check(pointers == ["/G", "/analysis", "/speedd"], pointers)
+    e = raises(rotorclient.Unauthorized, lambda: client("wrong-token").submit(PAPER))
+    check(e.status == 401 and e.problem.get("title") == "Unauthorized", e.problem)
+    raises(rotorclient.Unauthorized, lambda: client(None).list())
+    e = raises(rotorclient.NotFound, lambda: c.status("0" * 32))
+    check(e.status == 404)
+    raises(rotorclient.NotFound, lambda: c.result("f" * 32))
+    job = c.submit(LONG)
+    try:
+        e = raises(rotorclient.Conflict, lambda: c.result(job["id"]))
+        check(e.status == 409, e.problem)
+        t0 = time.monotonic()
+        raises(TimeoutError, lambda: c.wait(job["id"], timeout=1.5))
+        check(time.monotonic() - t0 < 4, "wait overran its timeout")
+    finally:
+        gone = c.cancel(job["id"])
+    check(gone["status"] == "dismissed", gone)
+    dead = rotorclient.Client("http://127.0.0.1:1", token=TOKEN)
+    e = raises(rotorclient.ConnectionFailed, dead.list)
+    check(isinstance(e, ConnectionError) and e.status == 0)
+
+
+def test_events_validate_preset():
+    c = client()
+    req = dict(PAPER, G=2.5)
+    job = c.submit(req)
+    events = list(c.events(job["id"]))
+    check(events and events[-1].event == "end", events)
+    check(events[-1].data["status"] == "successful", events[-1])
+    check(all(ev.data["id"] == job["id"] for ev in events))
+    norm = c.validate({"analysis": "response"})
+    check(norm["solver"]["steps_per_rev"] == 256 and norm["attitude"] == "none", norm)
+    raises(rotorclient.BadRequest, lambda: c.validate({"analysis": "response", "G": 99}))
+    preset = c.preset()
+    check(sorted(preset["disks"]) == ["disk1", "disk2"], preset.keys())
+
+
+def test_cli_commands():
+    path = os.path.join(D.tmp.name, "req.json")
+    with open(path, "w") as f:
+        json.dump(dict(PAPER, G=7.5), f)
+    rc, out, err = cli("submit", path)
+    check(rc == 0, err)
+    job_id = json.loads(out)["id"]
+    rc, out, err = cli("wait", job_id)
+    check(rc == 0 and json.loads(out)["status"] == "successful", (rc, out, err))
+    res_path = os.path.join(D.tmp.name, "res.json")
+    rc, out, err = cli("result", job_id, "-o", res_path)
+    check(rc == 0 and json.load(open(res_path))["orbit"], err)
+    rc, out, err = cli("status", job_id)
+    check(rc == 0 and json.loads(out)["progress"] == 100, err)
+    rc, out, err = cli("submit", "-", env={"ROTORD_TOKEN": TOKEN})
+    check(rc == 1, (rc, err))   # empty stdin is not JSON
+    bad = os.path.join(D.tmp.name, "bad.json")
+    with open(bad, "w") as f:
+        json.dump({"analysis": "response", "G": -1}, f)
+    rc, out, err = cli("submit", bad)
+    check(rc == 2 and "/G" in err, (rc, err))
+    rc, out, err = cli("list", env={"ROTORD_TOKEN": "nope"})
+    check(rc == 1 and "401" in err, (rc, err))
+
+
+def test_grid_expansion():
+    items = batch.grid({"analysis": "response"},
+                       ["attitude=pitch,yaw,roll", "G=2.5,5", "rub=on,off"])
+    check(len(items) == 12, len(items))
+    name, req, params = items[0]
+    check(req == {"analysis": "response", "attitude": "pitch", "G": 2.5,
+                  "rub": {"disk1": True, "disk2": True}}, req)
+    check(name == "attitude=pitch_G=2.5_rub=on" and params["rub"] == "on", name)
+    check(items[-1][1]["rub"] == {"disk1": False, "disk2": False})
+    _, req, _ = batch.grid({"analysis": "response"}, ["solver.steps_per_rev=64"])[0]
+    check(req["solver"] == {"steps_per_rev": 64}, req)
+
+
+def test_batch_survives_restart():
+    """8 jobs on a daemon with 1 worker.  The batch starts while the daemon
+    is down (submissions retry), the daemon comes up, and is stopped and
+    started again on the same port after the second result arrives (waits
+    resume)."""
+    out_dir = os.path.join(D.tmp.name, "batch")
+    base = dict(PAPER, solver={"transient_revs": 500, "record_revs": 32, "steps_per_rev": 128})
+    e = dict(os.environ, PYTHONPATH=CLIENT_PATH, ROTORD_TOKEN=TOKEN)
+    d = Daemon(ROTORD, token=TOKEN, args=["--workers", "1", "--drain-timeout", "0"]).start()
+    p = None
+    try:
+        port = d.port
+        d.args += ["--listen", "127.0.0.1:%d" % port]
+        d.stop()
+
+        def results():
+            return len(glob.glob(os.path.join(out_dir, "*.json")))
+
+        p = subprocess.Popen(
+            [sys.executable, "-m", "rotorclient", "--url", "http://127.0.0.1:%d" % port,
+             "batch", "--base", json.dumps(base), "-o", out_dir, "-j", "3",
+             "--retry-for", "20", "--grid", "attitude=pitch,yaw", "G=2.5,5", "rub=on,off"],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=e)
+        time.sleep(1.0)   # the batch meets connection refused
+        check(p.poll() is None and results() == 0, "the batch did not wait for the daemon")
+        d.start()
+        end = time.time() + 30
+        while results() < 2 and time.time() < end:
+            time.sleep(0.05)
+        before = results()
+        d.signal(signal.SIGTERM)
+        d.wait_exit()
+        check(before < 8, "the batch ended before the restart (%d results)" % before)
+        time.sleep(1.0)
+        d.start()
+        out, err = p.communicate(timeout=60)
+        check(p.returncode == 0, (p.returncode, err))
+    finally:
+        if p is not None and p.poll() is None:
+            p.kill()
+        d.close()
+    check(results() == 8, os.listdir(out_dir))
+    for f in glob.glob(os.path.join(out_dir, "*.json")):
+        check(json.load(open(f))["schema"] == "rotor-result/1", f)
+    with open(os.path.join(out_dir, "summary.csv")) as f:
+        rows = list(csv.DictReader(f))
+    check(len(rows) == 8 and all(r["status"] == "successful" for r in rows), rows)
+    check(all(float(r["p2p_y_m"]) > 0 for r in rows), rows)
+    check({r["attitude"] for r in rows} == {"pitch", "yaw"}, rows)
+    print("batch of 8 across a restart: %d results before it" % before)
+
+
+def has_matplotlib():
+    if not os.path.exists("/usr/bin/python3"):
+        return False
+    return subprocess.run(["/usr/bin/python3", "-c", "import matplotlib"],
+                          capture_output=True).returncode == 0
+
+
+def test_plot():
+    c = client()
+    work = tempfile.mkdtemp(dir=D.tmp.name)
+    resp = os.path.join(work, "resp.json")
+    job = c.submit(PAPER)
+    c.wait(job["id"], timeout=30)
+    with open(resp, "w") as f:
+        json.dump(c.result(job["id"]), f)
+    # Without matplotlib: exit status 3 and how to install it.
+    code = ("import sys; sys.modules['matplotlib'] = None; sys.argv[0] = 'rotorclient'; "
+            "from rotorclient.cli import main; sys.exit(main(['plot', %r, '-o', %r]))"
+            % (resp, work))
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       env=dict(os.environ, PYTHONPATH=CLIENT_PATH))
+    check(p.returncode == 3 and "apt-get install python3-matplotlib" in p.stderr, p.stderr)
+    if not has_matplotlib():
+        print("SKIP plot PNGs: /usr/bin/python3 has no matplotlib")
+        return
+    camp = os.path.join(work, "camp.json")
+    job = c.submit({"analysis": "campbell", "sweep": {"from": 0, "to": 3000, "step": 100}})
+    c.wait(job["id"], timeout=30)
+    with open(camp, "w") as f:
+        json.dump(c.result(job["id"]), f)
+    for src, kinds in ((resp, ["orbit", "spectrum"]), (camp, ["campbell"])):
+        rc, out, err = cli("plot", src, "-o", work, python="/usr/bin/python3")
+        check(rc == 0, err)
+        made = out.split()
+        check([os.path.basename(m).rsplit("-", 1)[1] for m in made]
+              == [k + ".png" for k in kinds], made)
+        for m in made:
+            with open(m, "rb") as f:
+                check(f.read(8) == b"\x89PNG\r\n\x1a\n" and os.path.getsize(m) > 10000, m)
+    rc, out, err = cli("plot", resp, "--kind", "campbell", "-o", work, python="/usr/bin/python3")
+    check(rc == 1 and "no campbell" in err, (rc, err))
+
+
+def main():
+    global D
+    if not os.path.exists(ROTORD):
+        return run([], skip_reason="%s not built" % ROTORD)
+    D = Daemon(ROTORD, token=TOKEN, args=["--workers", "2"]).start()
+    try:
+        return run([test_submit_wait_result, test_problem_exceptions,
+                    test_events_validate_preset, test_cli_commands, test_grid_expansion,
+                    test_batch_survives_restart, test_plot])
+    finally:
+        D.close()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
