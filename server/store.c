@@ -214,6 +214,7 @@ int store_insert(store *st, const store_new_job *job, int64_t *seq)
 int store_get(store *st, const char *id, srv_job_view *v)
 {
     int ret = STORE_NOTFOUND;
+    memset(v, 0, sizeof *v);   /* clearing is safe whatever the outcome */
     pthread_mutex_lock(&st->lock);
     sqlite3_stmt *s = st->q[Q_GET];
     bind_text(s, 1, id);

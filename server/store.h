@@ -46,7 +46,7 @@ typedef struct store_new_job {
  * its listing sequence number.  STORE_EXISTS when idem_key is taken. */
 int store_insert(store *st, const store_new_job *job, int64_t *seq);
 
-/* Fills v (srv_job_view_clear it afterwards). */
+/* Fills v (srv_job_view_clear it afterwards, whatever the outcome). */
 int store_get(store *st, const char *id, srv_job_view *v);
 /* The job id (33 bytes) and request hash (65 bytes) for an idempotency key. */
 int store_find_idem(store *st, const char *key, char *id, char *hash);

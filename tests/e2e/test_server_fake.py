@@ -152,7 +152,8 @@ def test_unknown_and_malformed_ids_are_404():
     for path in ("/v1/jobs/" + "0" * 32, "/v1/jobs/abc", "/v1/jobs/" + "A" * 32,
                  "/v1/jobs/" + "0" * 33, "/v1/jobs/..%2F..%2Fetc%2Fpasswd",
                  "/v1/jobs/../../etc/passwd", "/v1/jobs/" + "0" * 32 + "/result",
-                 "/v1/jobs/zz/events", "/v1/nothing", "/nothing"):
+                 "/v1/jobs/zz/events", "/v1/jobs/" + "0" * 32 + "/events",
+                 "/v1/nothing", "/nothing", "/v1/jobs/"):
         s, h, doc = D.json("GET", path)
         check(s == 404 and h["content-type"] == "application/problem+json", (path, s))
     s, h, doc = D.json("DELETE", "/v1/jobs/" + "f" * 32)
@@ -282,6 +283,7 @@ def test_list_is_newest_first_and_paged():
 
 
 def test_validate_preset_health_metrics_openapi():
+    D.wait_status(D.submit(req(ms=uniq_ms(5)))["id"])
     s, h, doc = D.json("POST", "/v1/validate", {"analysis": "campbell"})
     check(s == 200 and doc["fake"]["tasks"] == 1, doc)
     s, h, doc = D.json("POST", "/v1/validate", {"analysis": 3})
@@ -304,6 +306,10 @@ def test_validate_preset_health_metrics_openapi():
     s, h, b = D.http("GET", "/openapi.json", token=None)
     if s == 200:
         spec = json.loads(b)
+        routes = {"/v1/jobs", "/v1/jobs/{id}", "/v1/jobs/{id}/result", "/v1/jobs/{id}/events",
+                  "/v1/validate", "/v1/presets/paper", "/healthz", "/readyz", "/metrics",
+                  "/openapi.json", "/"}
+        check(set(spec["paths"]) == routes, set(spec["paths"]) ^ routes)
         check(spec["openapi"].startswith("3.1"), spec.get("openapi"))
         for path, ops in spec["paths"].items():
             for method in ops:
