@@ -146,6 +146,7 @@ static int64_t get_i64(const unsigned char *p)
 typedef struct progress {
     int mode;        /* 0 none, 1 terminal, 2 lines */
     int shown;       /* last value shown */
+    int shown_done;  /* tasks done when it was shown */
     const char *analysis;
 } progress;
 
@@ -153,9 +154,10 @@ static void progress_show(progress *p, int done, int total, double fraction)
 {
     if (p->mode == 1) {
         int pct = (int)(100.0 * fraction);
-        if (pct == p->shown)
+        if (pct == p->shown && done == p->shown_done)
             return;
         p->shown = pct;
+        p->shown_done = done;
         fprintf(stderr, "\r%s: %3d%% (%d/%d tasks)", p->analysis, pct, done, total);
     } else if (p->mode == 2) {
         if (done == p->shown)
@@ -484,7 +486,7 @@ static int run(int argc, char **argv, int size, int funneled)
         api_job_free(job);
         return code;
     }
-    progress pg = {isatty(2) ? 1 : show_lines ? 2 : 0, -1, api_job_analysis(job)};
+    progress pg = {isatty(2) ? 1 : show_lines ? 2 : 0, -1, -1, api_job_analysis(job)};
     char *result = NULL;
     int *per_rank = verbose ? calloc((size_t)size, sizeof *per_rank) : NULL;
     double t0 = now_s();
