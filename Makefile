@@ -85,6 +85,10 @@ asan: deps
 run: deps all
 	@$(MAKE) --no-print-directory run-daemon
 
+# The paper's experiments (MODEL.md s11): results in out/paper/, one table.
+paper: deps all
+	@python3 tools/paper.py --build $(BUILD) --out out/paper
+
 clean:
 	rm -rf build build-asan build-tsan out
 

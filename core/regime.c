@@ -6,14 +6,16 @@
  *     (MODEL.md s10).  One distinct value: period-1.
  *  2. The smallest q in 2..32 (and <= n/4) with |p[k+q] - p[k]| <= tol for
  *     every k: period-q.
- *  3. Otherwise the samples are embedded as points (p[k], p[k+1]) and two
- *     things are measured: the mean divergence rate of nearest neighbours
- *     over 3 iterates, lambda (a largest-Lyapunov estimate in the manner of
- *     Rosenstein et al.), and whether the points surround their centroid
- *     as a closed curve does (largest angular gap below 90 degrees).
- *     lambda > 0.1 per revolution: chaotic (nearby states separate, as on
- *     the Henon attractor, lambda ~ 0.4); lambda <= 0.1 and a closed
- *     curve: quasi-periodic (a circle rotation keeps neighbours together);
+ *  3. Otherwise the samples are embedded as points P_k = (p[k], p[k+1]) and
+ *     two things are measured.  Determinism of a rotation: pair each P_k
+ *     with its nearest neighbour P_j and look H = 4 revolutions later; the
+ *     ratio |P_{k+H} - P_{j+H}| / (distance from P_{k+H} to its own nearest
+ *     neighbour) stays 1 on a closed curve, or on q islands of a broken
+ *     torus, whatever the curve's distortion, because a rotation keeps the
+ *     order of the points along it; on a chaotic set the pair separates
+ *     (Henon: 3.6; noise: 12).  And stationarity: the means of the two
+ *     halves of the record differ by less than a quarter of the spread.
+ *     Median ratio > 2: chaotic; <= 2 and stationary: quasi-periodic;
  *     anything else, e.g. a drift that has not settled: unresolved.
  * Pure functions, thread-safe. */
 #include "core/internal.h"
@@ -23,8 +25,8 @@
 #include <string.h>
 
 #define MAX_PERIOD 32
-#define LYAP_HORIZON 3
-#define LYAP_CHAOS 0.1
+#define PERSIST_HORIZON 4
+#define PERSIST_CHAOS 2.0
 
 const char *rotor_regime_name(rotor_regime r)
 {
@@ -73,62 +75,68 @@ static int recurrence_period(const double *p, int n, double tol)
     return 0;
 }
 
-/* Mean log divergence per iterate of nearest neighbours in the delay
- * embedding (p[k], p[k+1]). */
-static double divergence_rate(const double *p, int n)
+/* Index of the nearest neighbour of point k among points 0..m-1 of the
+ * embedding (p[i], p[i+1]) with a non-zero distance; its distance to *d. */
+static int nearest(const double *p, int m, int k, double *d)
 {
-    int m = n - 1 - LYAP_HORIZON;   /* points that have a future of LYAP_HORIZON */
-    double sum = 0;
-    int cnt = 0;
-    for (int k = 0; k < m; k++) {
-        int best = -1;
-        double bd = INFINITY;
-        for (int j = 0; j < m; j++) {
-            if (j == k)
-                continue;
-            double dx = p[j] - p[k], dy = p[j + 1] - p[k + 1];
-            double d = dx * dx + dy * dy;
-            if (d > 0 && d < bd) {
-                bd = d;
-                best = j;
-            }
+    int best = -1;
+    double bd = INFINITY;
+    for (int j = 0; j < m; j++) {
+        if (j == k)
+            continue;
+        double dx = p[j] - p[k], dy = p[j + 1] - p[k + 1];
+        double q = dx * dx + dy * dy;
+        if (q > 0 && q < bd) {
+            bd = q;
+            best = j;
         }
-        if (best < 0)
-            continue;
-        double dx = p[best + LYAP_HORIZON] - p[k + LYAP_HORIZON];
-        double dy = p[best + LYAP_HORIZON + 1] - p[k + LYAP_HORIZON + 1];
-        double dh = dx * dx + dy * dy;
-        if (!(dh > 0))
-            continue;
-        sum += 0.5 * log(dh / bd) / LYAP_HORIZON;
-        cnt++;
     }
-    return cnt > 0 ? sum / cnt : 0;
+    *d = sqrt(bd);
+    return best;
 }
 
-/* Do the embedded points surround their centroid (largest angular gap
- * below 90 degrees)? */
-static int closed_curve(const double *p, int n)
+/* Median over k of |P_{k+H} - P_{j+H}| / nn(P_{k+H}) with j = nn(k). */
+static double neighbour_persistence(const double *p, int n)
 {
-    int m = n - 1;
-    double cx = 0, cy = 0;
-    for (int k = 0; k < m; k++) {
-        cx += p[k];
-        cy += p[k + 1];
-    }
-    cx /= m;
-    cy /= m;
-    double *ang = malloc(sizeof *ang * (size_t)m);
-    if (!ang)
+    int m = n - 1, H = PERSIST_HORIZON;
+    double *r = malloc(sizeof *r * (size_t)m);
+    if (!r)
         return 0;
-    for (int k = 0; k < m; k++)
-        ang[k] = atan2(p[k + 1] - cy, p[k] - cx);
-    qsort(ang, (size_t)m, sizeof *ang, cmp_double);
-    double gap = ang[0] + 2 * M_PI - ang[m - 1];
-    for (int k = 1; k < m; k++)
-        gap = fmax(gap, ang[k] - ang[k - 1]);
-    free(ang);
-    return gap < M_PI / 2;
+    int c = 0;
+    for (int k = 0; k + H < m; k++) {
+        double d0, dn;
+        int j = nearest(p, m - H, k, &d0);
+        if (j < 0 || nearest(p, m, k + H, &dn) < 0 || !(dn > 0))
+            continue;
+        double dx = p[k + H] - p[j + H], dy = p[k + H + 1] - p[j + H + 1];
+        r[c++] = sqrt(dx * dx + dy * dy) / dn;
+    }
+    double med = 0;
+    if (c > 0) {
+        qsort(r, (size_t)c, sizeof *r, cmp_double);
+        med = c % 2 ? r[c / 2] : 0.5 * (r[c / 2 - 1] + r[c / 2]);
+    }
+    free(r);
+    return med;
+}
+
+/* Do the two halves of the record cover the same set (means within a
+ * quarter of the spread)? */
+static int stationary(const double *p, int n)
+{
+    double lo = INFINITY, hi = -INFINITY, m1 = 0, m2 = 0;
+    int h = n / 2;
+    for (int k = 0; k < n; k++) {
+        lo = fmin(lo, p[k]);
+        hi = fmax(hi, p[k]);
+        if (k < h)
+            m1 += p[k];
+        else
+            m2 += p[k];
+    }
+    m1 /= h;
+    m2 /= n - h;
+    return fabs(m1 - m2) < 0.25 * (hi - lo);
 }
 
 rotor_regime rotor_regime_classify(const double *p, int n, double p2p, int *period)
@@ -147,10 +155,9 @@ rotor_regime rotor_regime_classify(const double *p, int n, double p2p, int *peri
         *period = q;
         return ROTOR_REGIME_PERIOD_N;
     }
-    double lambda = divergence_rate(p, n);
-    if (lambda > LYAP_CHAOS)
+    if (neighbour_persistence(p, n) > PERSIST_CHAOS)
         return ROTOR_REGIME_CHAOTIC;
-    if (closed_curve(p, n))
+    if (stationary(p, n))
         return ROTOR_REGIME_QUASI_PERIODIC;
     return ROTOR_REGIME_UNRESOLVED;
 }

@@ -141,6 +141,12 @@ static void test_regime_labels_synthetic(void **state)
             p[k - 1000] = 1e-5 * x;
     }
     assert_int_equal(rotor_regime_classify(p, N, spread(p, N), &period), ROTOR_REGIME_CHAOTIC);
+    /* a torus broken into 5 islands: a period-5 cycle whose points turn on
+     * small closed curves of their own size and phase */
+    const double c5[5] = {1e-5, -6e-6, 4e-6, -1e-6, 8e-6}, sz[5] = {4e-7, 1e-7, 2e-7, 6e-8, 3e-7};
+    for (int k = 0; k < N; k++)
+        p[k] = c5[k % 5] + sz[k % 5] * cos(2 * M_PI * rho * k + 0.7 * (k % 5));
+    assert_int_equal(rotor_regime_classify(p, N, 2e-5, &period), ROTOR_REGIME_QUASI_PERIODIC);
     /* a drift that has not settled */
     for (int k = 0; k < N; k++)
         p[k] = 1e-7 * k;
