@@ -52,6 +52,8 @@ static void test_spectrum_reads_back_synthetic_sines(void **state)
     const int want[3] = {1, 0, 2};
     for (int i = 0; i < 3; i++) {
         int j = want[i];
+        print_message("measured: order %.3f amplitude error %.2e\n", ord[j],
+                      fabs(sp.peaks[i].amp - A[j]) / A[j]);
         if (fabs(sp.peaks[i].order - ord[j]) > 1 / revs ||
             fabs(sp.peaks[i].amp - A[j]) > 0.01 * A[j])
             fail_msg("peak %d: order %.4f amp %.4g, expected %.4f %.4g", i, sp.peaks[i].order,
@@ -87,6 +89,8 @@ static void test_linear_unbalance_single_peak(void **state)
     }
     double semi = (hi - lo) / 2;
     assert_true(fabs(sp.peaks[0].order - 1) < 1e-9);
+    print_message("measured: 1x amplitude vs semi-axis error %.2e\n",
+                  fabs(sp.peaks[0].amp - semi) / semi);
     if (fabs(sp.peaks[0].amp - semi) > 0.01 * semi)
         fail_msg("1x amplitude %.6g, semi-axis %.6g", sp.peaks[0].amp, semi);
     for (int i = 1; i < sp.n_peaks; i++)
@@ -305,6 +309,8 @@ static void test_gyroscopic_split_rigid_disk_limit(void **state)
     double wb = modes[2].freq, wf = modes[3].freq;
     assert_true(modes[2].whirl < 0 && modes[3].whirl > 0);
     double split = wf - wb, expect = 0.08 * W / 0.05;
+    print_message("measured: gyroscopic split %.4f rad/s vs rigid disk %.4f (error %.2e)\n", split,
+                  expect, fabs(split - expect) / expect);
     if (fabs(split - expect) > 0.01 * expect)
         fail_msg("split %.6g rad/s, rigid-disk limit %.6g rad/s", split, expect);
     rotor_system_free(s);
@@ -334,6 +340,8 @@ static void test_critical_speed_matches_response_peak(void **state)
             peak = W;
         }
     }
+    print_message("measured: first critical %.2f rad/s, response peak %.2f rad/s (error %.2e)\n",
+                  c.critical[0], peak, fabs(c.critical[0] - peak) / peak);
     if (fabs(c.critical[0] - peak) > 0.01 * peak)
         fail_msg("first critical %.6g rad/s, response peak %.6g rad/s", c.critical[0], peak);
     free(Xr);

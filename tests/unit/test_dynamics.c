@@ -94,6 +94,8 @@ static void test_linear_response_matches_frequency_domain(void **state)
             double complex yn = phasor(out.y[o], out.n_samples, out.dt, out.t0, speeds[k]);
             double complex xf = Xr[dof] + I * Xi[dof], yf = Xr[dof + 1] + I * Xi[dof + 1];
             double ex = cabs(xn - xf) / cabs(xf), ey = cabs(yn - yf) / cabs(yf);
+            print_message("measured: speed %.1f rad/s node %d phasor error x %.2e y %.2e\n",
+                          speeds[k], o, ex, ey);
             if (ex > 5e-3 || ey > 5e-3)
                 fail_msg("speed %g node %d: relative phasor error x %.3g y %.3g", speeds[k],
                          o, ex, ey);
@@ -149,6 +151,7 @@ static void test_undamped_energy_conserved(void **state)
     rotor_response out;
     run(s, &r, &init, &out);
     double e0 = energy(s, x0, v0), e1 = energy(s, out.x_end, out.v_end);
+    print_message("measured: energy drift %.2e over %ld steps\n", (e1 - e0) / e0, out.steps);
     if (fabs(e1 - e0) > 1e-9 * e0)
         fail_msg("energy drift %.3g relative over %ld steps", (e1 - e0) / e0, out.steps);
     /* and it did move: the test would see a wrong integrator */
@@ -191,6 +194,8 @@ static void test_halving_dt_converged(void **state)
         p2p(out.y[0], out.n_samples, &py[k]);
         rotor_response_free(&out);
     }
+    print_message("measured: halving dt changes p2p x by %.2e, y by %.2e\n",
+                  fabs(px[1] - px[0]) / px[1], fabs(py[1] - py[0]) / py[1]);
     if (fabs(px[1] - px[0]) > 0.01 * px[1] || fabs(py[1] - py[0]) > 0.01 * py[1])
         fail_msg("p2p x %.6g -> %.6g, y %.6g -> %.6g", px[0], px[1], py[0], py[1]);
     rotor_system_free(s);
@@ -217,6 +222,8 @@ static void test_varying_compliance_order_in_spectrum(void **state)
                      ROTOR_OK);
     double order = 13 * 0.0401 / (0.0639 + 0.0401), bin = 1.0 / r.solver.record_revs;
     assert_true(sp.n_peaks > 0);
+    print_message("measured: largest peak at order %.4f (expected %.4f, bin %.4f)\n",
+                  sp.peaks[0].order, order, bin);
     if (fabs(sp.peaks[0].order - order) > bin)
         fail_msg("largest peak at order %.4f, expected %.4f", sp.peaks[0].order, order);
     rotor_spectrum_free(&sp);
@@ -322,6 +329,8 @@ static void test_maneuver_static_offsets(void **state)
         double dx = out.x_end[d1] - xs[d1], dy = out.x_end[d1 + 1] - xs[d1 + 1];
         double ex = f[d1] - xs[d1], ey = f[d1 + 1] - xs[d1 + 1];
         double err = hypot(dx - ex, dy - ey) / hypot(ex, ey);
+        print_message("measured: attitude %d offset (%.3e, %.3e) m, static solve error %.2e\n", a,
+                      dx, dy, err);
         if (err > 1e-4)
             fail_msg("attitude %d: offset (%.6g, %.6g), static solve (%.6g, %.6g)", a, dx, dy,
                      ex, ey);
@@ -390,6 +399,8 @@ static void test_rest_stays_at_rest(void **state)
         for (int k = 0; k < out.n_samples; k++)
             worst = fmax(worst, hypot(out.x[0][k] - xs[d1], out.y[0][k] - xs[d1 + 1]));
         double lim = lin ? 1e-9 * sag : 1e-2 * sag;
+        print_message("measured: linear_bearings=%d moved %.2e of the sag from rest\n", lin,
+                      worst / sag);
         if (worst > lim)
             fail_msg("linear_bearings=%d: moved %.3g m from rest (limit %.3g m)", lin, worst, lim);
         rotor_response_free(&out);

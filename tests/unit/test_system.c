@@ -56,6 +56,7 @@ static void test_pinned_beam_frequency_and_deflection(void **state)
     assert_int_equal(rotor_system_create(&m, &s, &err), ROTOR_OK);
     double y = rotor_system_static(s)[rotor_dof_node(s, 9) + 1];
     double expect = -(100 * 10) * pow(LEN, 3) / (48 * E * Ia);
+    print_message("measured: pinned beam point-load deflection error %.2e\n", rel(y, expect));
     if (rel(y, expect) > 5e-3)
         fail_msg("mid-span deflection %.6g m, analytic %.6g m", y, expect);
     rotor_system_free(s);
@@ -66,12 +67,15 @@ static void test_pinned_beam_frequency_and_deflection(void **state)
     assert_int_equal(rotor_system_create(&m, &s, &err), ROTOR_OK);
     y = rotor_system_static(s)[rotor_dof_node(s, 9) + 1];
     expect = -5 * (RHO * A * 10) * pow(LEN, 4) / (384 * E * Ia);
+    print_message("measured: pinned beam self-weight deflection error %.2e\n", rel(y, expect));
     if (rel(y, expect) > 5e-3)
         fail_msg("self-weight deflection %.6g m, analytic %.6g m", y, expect);
     const double *f;
     int nf = rotor_system_natural_frequencies(s, &f);
     assert_true(nf >= 2);
     double w1 = M_PI * M_PI * sqrt(E * Ia / (RHO * A * pow(LEN, 4)));
+    print_message("measured: pinned beam w1 error %.2e, w2 error %.2e\n", rel(f[0], w1),
+                  rel(f[1], 4 * w1));
     if (rel(f[0], w1) > 5e-3)
         fail_msg("first frequency %.6g rad/s, analytic %.6g rad/s", f[0], w1);
     /* second: 4 w1 */
@@ -111,11 +115,13 @@ static void test_cantilever_deflection_and_frequency(void **state)
     rhs[nd - 2] = P;
     assert_int_equal(LAPACKE_dgesv(LAPACK_ROW_MAJOR, nd, 1, Kc, nd, ipiv, rhs, 1), 0);
     double expect = P * pow(LEN, 3) / (3 * E * Ia);
+    print_message("measured: cantilever tip deflection error %.2e\n", rel(rhs[nd - 2], expect));
     if (rel(rhs[nd - 2], expect) > 5e-3)
         fail_msg("tip deflection %.6g, analytic %.6g", rhs[nd - 2], expect);
     double *w = malloc(sizeof *w * (size_t)nd);
     assert_int_equal(LAPACKE_dsygv(LAPACK_ROW_MAJOR, 1, 'N', 'U', nd, K, nd, M, nd, w), 0);
     double w1 = 1.875104 * 1.875104 * sqrt(E * Ia / (RHO * A * pow(LEN, 4)));
+    print_message("measured: cantilever w1 error %.2e\n", rel(sqrt(w[0]), w1));
     if (rel(sqrt(w[0]), w1) > 5e-3)
         fail_msg("first frequency %.6g, analytic %.6g", sqrt(w[0]), w1);
     free(K);
@@ -147,6 +153,7 @@ static void test_static_equilibrium_residual_and_balance(void **state)
     double weight = 10 * (20 + 20 + 4 + 4), worst = 0;
     for (int i = 0; i < n; i++)
         worst = fmax(worst, fabs(r[i]));
+    print_message("measured: static residual %.2e of the weight\n", worst / weight);
     if (worst > 1e-9 * weight)
         fail_msg("static residual %.3g N > 1e-9 of the weight %.3g N", worst, weight);
     /* the ring supports (k_b y_ring) hold the whole weight */
