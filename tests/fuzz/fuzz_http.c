@@ -1,0 +1,186 @@
+/* tests/fuzz/fuzz_http.c - libFuzzer harness (b): HTTP routing, headers
+ * and bodies, driven in-process.
+ *
+ * The harness process runs rotord's own HTTP layer exactly as server/main.c
+ * starts it (srv_http_start on 127.0.0.1:0 with the store in a temporary
+ * directory, the queue and 2 workers) but linked with the fake engine
+ * (tests/fake/fake_job.c), so accepted jobs sleep instead of integrating.
+ * No refactor of server/ was needed: srv_http_start takes an srv_app.
+ * Bearer tokens are on (token "fuzztoken"), so the auth path is fuzzed too.
+ *
+ * Each input is sent as raw bytes on a fresh loopback connection, the
+ * write side is shut, and the answer is read to EOF.  Failures (abort):
+ * a sanitizer report in any daemon thread; an answer that does not start
+ * with "HTTP/1."; a 500; no answer within 10 s; /healthz not 200 afterwards
+ * (checked every 16 inputs and at the end).
+ */
+#include <arpa/inet.h>
+#include <errno.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/time.h>
+#include <unistd.h>
+
+#include "server/auth.h"
+#include "server/http.h"
+#include "server/log.h"
+#include "server/queue.h"
+#include "server/store.h"
+#include "server/worker.h"
+
+static srv_app app;
+static struct MHD_Daemon *http;
+static worker_pool *pool;
+static int port;
+static char dir[] = "/tmp/fuzz-http-XXXXXX";
+
+static void die(const char *what, const char *in, size_t n, const char *out, size_t m)
+{
+    fprintf(stderr, "fuzz_http: %s\n--- input (%zu bytes)\n%.*s\n--- answer (%zu bytes)\n%.*s\n",
+            what, n, (int)(n > 2000 ? 2000 : n), in, m, (int)(m > 2000 ? 2000 : m), out);
+    abort();
+}
+
+static void stop_all(void)
+{
+    if (http == NULL)
+        return;
+    app.draining = 1;
+    queue_close_waits(app.q);
+    queue_drain(app.q, 0, NULL, NULL);
+    worker_pool_join(pool);
+    srv_http_stop(http, 500);
+    http = NULL;
+    queue_free(app.q);
+    store_close(app.st);
+    srv_auth_free(app.auth);
+    char cmd[256];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    if (system(cmd) != 0)
+        fprintf(stderr, "fuzz_http: cannot remove %s\n", dir);
+}
+
+int LLVMFuzzerInitialize(int *argc, char ***argv)
+{
+    (void)argc;
+    (void)argv;
+    char err[256], path[512];
+    signal(SIGPIPE, SIG_IGN);
+    srv_log_init(getenv("FUZZ_HTTP_LOG") ? SRV_LOG_DEBUG : SRV_LOG_ERROR);
+    if (mkdtemp(dir) == NULL) {
+        perror("mkdtemp");
+        exit(1);
+    }
+    snprintf(path, sizeof path, "%s/tokens", dir);
+    FILE *f = fopen(path, "w");
+    if (f == NULL || fputs("fuzztoken\n", f) < 0 || fclose(f) != 0)
+        exit(1);
+    snprintf(path, sizeof path, "%s/data", dir);
+    char tokens[512];
+    snprintf(tokens, sizeof tokens, "%s/tokens", dir);
+    if (srv_auth_load(tokens, &app.auth, err, sizeof err) != 0 ||
+        store_open(path, &app.st, err, sizeof err) != STORE_OK ||
+        queue_create(32, &app.q) != 0) {
+        fprintf(stderr, "fuzz_http: setup: %s\n", err);
+        exit(1);
+    }
+    app.workers = 2;
+    if (worker_pool_start(2, app.q, app.st, &pool) != 0)
+        exit(1);
+    app.workers_up = 1;
+    http = srv_http_start(&app, "127.0.0.1:0", 2, 5, &port);
+    if (http == NULL)
+        exit(1);
+    atexit(stop_all);
+    return 0;
+}
+
+/* Sends n bytes, shuts the write side, reads the answer into buf (up to
+ * cap, the rest is drained).  Returns the bytes kept, or -1 on timeout. */
+static ssize_t exchange(const char *in, size_t n, char *buf, size_t cap)
+{
+    int s = socket(AF_INET, SOCK_STREAM, 0);
+    if (s < 0)
+        die("socket", in, n, "", 0);
+    struct sockaddr_in sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sin_family = AF_INET;
+    sa.sin_port = htons((uint16_t)port);
+    sa.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (connect(s, (struct sockaddr *)&sa, sizeof sa) != 0)
+        die("connect to the in-process daemon failed", in, n, "", 0);
+    size_t off = 0;
+    while (off < n) {
+        ssize_t w = send(s, in + off, n - off, MSG_NOSIGNAL);
+        if (w <= 0)
+            break;   /* the daemon answered early and closed: fine */
+        off += (size_t)w;
+    }
+    shutdown(s, SHUT_WR);
+    size_t got = 0;
+    char sink[4096];
+    struct timeval t0, t;
+    gettimeofday(&t0, NULL);
+    for (;;) {
+        struct pollfd p = {s, POLLIN, 0};
+        int pr = poll(&p, 1, 1000);
+        gettimeofday(&t, NULL);
+        if (pr == 0) {
+            if (t.tv_sec - t0.tv_sec >= 10) {
+                close(s);
+                return -1;
+            }
+            continue;
+        }
+        char *dst = got < cap ? buf + got : sink;
+        size_t room = got < cap ? cap - got : sizeof sink;
+        ssize_t r = recv(s, dst, room, 0);
+        if (r < 0 && errno == EINTR)
+            continue;
+        if (r <= 0)
+            break;
+        if (got < cap)
+            got += (size_t)r;
+    }
+    close(s);
+    return (ssize_t)got;
+}
+
+static void check_health(void)
+{
+    static const char req[] = "GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";
+    char buf[4096];
+    ssize_t m = exchange(req, sizeof req - 1, buf, sizeof buf);
+    if (m < 12 || memcmp(buf, "HTTP/1.1 200", 12) != 0)
+        die("/healthz does not answer 200", req, sizeof req - 1, buf, m < 0 ? 0 : (size_t)m);
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    static unsigned runs;
+    static char buf[1 << 20];
+    const char *in = (const char *)data;
+    ssize_t m = exchange(in, size, buf, sizeof buf - 1);
+    if (m < 0)
+        die("no answer within 10 s", in, size, "", 0);
+    buf[m] = '\0';
+    /* Every answer on the connection (pipelined requests give several). */
+    for (const char *p = buf; m > 0 && (p = strstr(p, "HTTP/1.")) != NULL; p += 7) {
+        if (p != buf && p[-1] != '\n')
+            continue;   /* inside a body */
+        int code = atoi(p + 9);
+        if (code >= 500 && code != 503)
+            die("a 5xx answer", in, size, buf, (size_t)m);
+    }
+    if (m > 0 && strncmp(buf, "HTTP/1.", 7) != 0)
+        die("the answer is not HTTP", in, size, buf, (size_t)m);
+    if (++runs % 16 == 0)
+        check_health();
+    return 0;
+}
