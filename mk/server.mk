@@ -13,11 +13,13 @@ $(BUILD)/rotord-fake: $(BUILD)/obj/server/main.o $(SRV_OBJ) $(FAKE_OBJ)
 e2e: $(BUILD)/rotord-fake
 
 .PHONY: run-daemon
-# Starts rotord on 127.0.0.1:8080 with its data in ./var/.
+# Starts rotord on 127.0.0.1:8080 with its data in ./var/ (Ctrl-C stops it)
+# and prints the command that gets the paper's pitching case back as JSON.
 run-daemon: $(BUILD)/rotord
-	@echo "rotord: http://127.0.0.1:8080  (data in ./var/, Ctrl-C stops)"
-	@echo "Submit the paper's pitching case:"
-	@echo "  curl -si -X POST -H 'Content-Type: application/json' -d '{\"analysis\":\"response\",\"speed\":2400,\"attitude\":\"pitch\",\"G\":5,\"rub\":{\"disk1\":true,\"disk2\":true}}' http://127.0.0.1:8080/v1/jobs"
-	@echo "Then poll the Location it returns, and get the result:"
-	@echo "  curl -s 'http://127.0.0.1:8080/v1/jobs/ID?wait=30'; curl -s http://127.0.0.1:8080/v1/jobs/ID/result"
+	@echo "rotord on http://127.0.0.1:8080, data in ./var/ (Ctrl-C stops it)."
+	@echo "In another terminal, submit the paper's pitching case, wait for it, print the result:"
+	@echo
+	@printf '%s\n' '  ID=$$(curl -s -X POST -H '\''Content-Type: application/json'\'' -d '\''{"analysis":"response","speed":2400,"attitude":"pitch","G":5,"rub":{"disk1":true,"disk2":true}}'\'' http://127.0.0.1:8080/v1/jobs | sed '\''s/.*"id":"\([0-9a-f]*\)".*/\1/'\''); until curl -s "http://127.0.0.1:8080/v1/jobs/$$ID?wait=30" | grep -qE '\''"status":"(successful|failed|dismissed)"'\''; do :; done; curl -s http://127.0.0.1:8080/v1/jobs/$$ID/result'
+	@echo
+	@mkdir -p var
 	@exec $(BUILD)/rotord --listen 127.0.0.1:8080 --data var
