@@ -18,7 +18,9 @@
  * Exit codes as rotor run, on every rank: 0 ok, 2 bad request (problem
  * document on rank 0's stderr), 1 run failed.  Progress on rank 0's stderr
  * when it is a terminal; --progress prints "progress DONE TOTAL" lines
- * instead (for a parent process, e.g. rotord).
+ * instead (for a parent process, e.g. rotord).  --tasks-out FILE also
+ * writes every task's exported result (for a parent that imports them
+ * into its own job): per task, int64 LE index, int64 LE length, the blob.
  */
 #include <errno.h>
 #include <mpi.h>
@@ -49,8 +51,10 @@ static void usage(void)
 {
     if (g_rank == 0)
         fprintf(stderr, "usage: mpirun -np N rotor-sweep REQ.json [-o OUT.json] [--progress] [-v]\n"
+                        "                     [--tasks-out FILE]\n"
                         "REQ.json may be - for stdin (read by rank 0).  -v: tasks per rank\n"
-                        "and wall time on stderr at the end.\n");
+                        "and wall time on stderr at the end.  --tasks-out: the tasks' results\n"
+                        "(api/task_io.h blobs) for a parent process.\n");
 }
 
 static double now_s(void)
@@ -394,6 +398,30 @@ static int run_worker(api_job *job)
 
 /* ---- main ----------------------------------------------------------------------- */
 
+/* Every task's export into path (see the top).  0, or -1 with errno. */
+static int write_tasks(const char *path, const api_job *job)
+{
+    FILE *f = fopen(path, "wb");
+    int bad = !f;
+    for (int i = 0; !bad && i < api_job_task_count(job); i++) {
+        char *blob = NULL;
+        size_t len = 0;
+        unsigned char hdr[HDR];
+        if (api_job_task_export(job, i, &blob, &len) != API_OK) {
+            errno = ENOMEM;
+            bad = 1;
+            break;
+        }
+        put_i64(hdr, i);
+        put_i64(hdr + 8, (int64_t)len);
+        bad = fwrite(hdr, 1, HDR, f) != HDR || fwrite(blob, 1, len, f) != len;
+        free(blob);
+    }
+    if (f && fclose(f) != 0)
+        bad = 1;
+    return bad ? -1 : 0;
+}
+
 static int print_problem(char *problem, int code)
 {
     fprintf(stderr, "%s\n", problem ? problem : "{\"title\":\"out of memory\"}");
@@ -436,7 +464,7 @@ static char *share_request(const char *path, size_t *len, int *code)
 
 static int run(int argc, char **argv, int size, int funneled)
 {
-    const char *in = NULL, *out = NULL;
+    const char *in = NULL, *out = NULL, *tasks_out = NULL;
     int show_lines = 0, verbose = 0;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "-o") == 0 && i + 1 < argc) {
@@ -445,6 +473,8 @@ static int run(int argc, char **argv, int size, int funneled)
             show_lines = 1;
         } else if (strcmp(argv[i], "-v") == 0) {
             verbose = 1;
+        } else if (strcmp(argv[i], "--tasks-out") == 0 && i + 1 < argc) {
+            tasks_out = argv[++i];
         } else if (!in) {
             in = argv[i];
         } else {
@@ -508,6 +538,9 @@ static int run(int argc, char **argv, int size, int funneled)
         if (write_text(out, result) != 0) {
             fprintf(stderr, "rotor-sweep: cannot write %s: %s\n", out ? out : "stdout",
                     strerror(errno));
+            code = EXIT_RUN_FAILED;
+        } else if (tasks_out && api_job_task_portable(job, 0) && write_tasks(tasks_out, job) != 0) {
+            fprintf(stderr, "rotor-sweep: cannot write %s: %s\n", tasks_out, strerror(errno));
             code = EXIT_RUN_FAILED;
         }
     } else {
