@@ -24,7 +24,9 @@ static const srv_route routes[] = {
     {"/readyz", "/readyz", 0, srv_route_readyz, NULL, NULL},
     {"/metrics", "/metrics", 0, srv_route_metrics, NULL, NULL},
     {"/openapi.json", "/openapi.json", 0, srv_route_openapi, NULL, NULL},
-    {"/", "/", 0, srv_route_index, NULL, NULL},
+    {"/", "/", 0, srv_route_web, NULL, NULL},
+    {"/app.js", "/app.js", 0, srv_route_web, NULL, NULL},
+    {"/style.css", "/style.css", 0, srv_route_web, NULL, NULL},
 };
 #define NROUTES (sizeof routes / sizeof routes[0])
 

@@ -109,6 +109,7 @@ enum MHD_Result srv_route_healthz(srv_req *r);
 enum MHD_Result srv_route_readyz(srv_req *r);
 enum MHD_Result srv_route_metrics(srv_req *r);
 enum MHD_Result srv_route_openapi(srv_req *r);
-enum MHD_Result srv_route_index(srv_req *r);
+/* The dashboard: "/", "/app.js", "/style.css" from web_dir (clients/web). */
+enum MHD_Result srv_route_web(srv_req *r);
 
 #endif

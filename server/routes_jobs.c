@@ -179,6 +179,26 @@ static int parse_int(const char *s, long lo, long hi, long *out)
     return 0;
 }
 
+/* If-None-Match: "*" or a comma-separated list of (possibly weak) tags. */
+static int etag_listed(const char *inm, const char *etag)
+{
+    size_t n = strlen(etag);
+    const char *p = inm;
+    while (*p != '\0') {
+        while (*p == ' ' || *p == ',')
+            p++;
+        if (strncmp(p, "W/", 2) == 0)
+            p += 2;
+        size_t len = strcspn(p, ",");
+        while (len > 0 && p[len - 1] == ' ')
+            len--;
+        if ((len == 1 && *p == '*') || (len == n && strncmp(p, etag, n) == 0))
+            return 1;
+        p += strcspn(p, ",");
+    }
+    return 0;
+}
+
 enum MHD_Result srv_route_job_get(srv_req *r)
 {
     srv_app *app = r->app;
@@ -198,7 +218,7 @@ enum MHD_Result srv_route_job_get(srv_req *r)
     char etag[24];
     srv_etag(body, len, etag, sizeof etag);
     const char *inm = srv_header(r, MHD_HTTP_HEADER_IF_NONE_MATCH);
-    int unchanged = inm != NULL && (strcmp(inm, etag) == 0 || strcmp(inm, "*") == 0);
+    int unchanged = inm != NULL && etag_listed(inm, etag);
     if (r->phase == 0) {
         long wait_s = 0;
         const char *w = srv_query(r, "wait");

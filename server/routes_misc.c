@@ -1,5 +1,5 @@
 /* server/routes_misc.c - validate, presets, health, readiness, metrics,
- * the OpenAPI document and the index page. */
+ * the OpenAPI document and the dashboard's files. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -111,16 +111,29 @@ static const char placeholder[] =
     "-d '{\"analysis\":\"response\",\"speed\":2400,\"attitude\":\"pitch\",\"G\":5}' "
     "http://HOST/v1/jobs</pre>\n</body></html>\n";
 
-enum MHD_Result srv_route_index(srv_req *r)
+/* The dashboard's files in web_dir, by route. */
+static const struct {
+    const char *route, *file, *ctype;
+} web_files[] = {
+    {"/", "index.html", "text/html; charset=utf-8"},
+    {"/app.js", "app.js", "text/javascript; charset=utf-8"},
+    {"/style.css", "style.css", "text/css; charset=utf-8"},
+};
+
+enum MHD_Result srv_route_web(srv_req *r)
 {
-    if (r->app->web_dir != NULL) {
+    size_t i = 0, n = sizeof web_files / sizeof web_files[0];
+    while (i < n && strcmp(web_files[i].route, r->route->pattern) != 0)
+        i++;
+    if (i < n && r->app->web_dir != NULL) {
         char path[4200], *text = NULL;
         size_t len = 0;
-        snprintf(path, sizeof path, "%s/index.html", r->app->web_dir);
+        snprintf(path, sizeof path, "%s/%s", r->app->web_dir, web_files[i].file);
         if (srv_read_file(path, &text, &len) == 0)
-            return srv_reply_response(r, 200, srv_response_take(text, len,
-                                                                "text/html; charset=utf-8"));
+            return srv_reply_response(r, 200, srv_response_take(text, len, web_files[i].ctype));
     }
-    return srv_reply_response(r, 200, srv_response_copy(placeholder, sizeof placeholder - 1,
-                                                        "text/html; charset=utf-8"));
+    if (i == 0)
+        return srv_reply_response(r, 200, srv_response_copy(placeholder, sizeof placeholder - 1,
+                                                            "text/html; charset=utf-8"));
+    return srv_reply_problem(r, 404, "the dashboard is not installed (clients/web/)");
 }

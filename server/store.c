@@ -1,6 +1,7 @@
 /* server/store.c - see store.h. */
 #include "server/store.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <pthread.h>
@@ -77,6 +78,22 @@ static int make_dir(const char *path)
     return -errno;
 }
 
+/* Temp files of results whose write a crash interrupted: their jobs are
+ * still accepted or running and will write them again. */
+static void remove_temp_files(const char *results_dir)
+{
+    DIR *d = opendir(results_dir);
+    if (d == NULL)
+        return;
+    struct dirent *e;
+    while ((e = readdir(d)) != NULL) {
+        size_t n = strlen(e->d_name);
+        if (e->d_name[0] == '.' && n > 4 && strcmp(e->d_name + n - 4, ".tmp") == 0)
+            unlinkat(dirfd(d), e->d_name, 0);
+    }
+    closedir(d);
+}
+
 int store_open(const char *dir, store **out, char *err, size_t errsz)
 {
     store *st = calloc(1, sizeof *st);
@@ -98,6 +115,7 @@ int store_open(const char *dir, store **out, char *err, size_t errsz)
         snprintf(err, errsz, "cannot create %s: %s", path, strerror(-rc));
         goto fail;
     }
+    remove_temp_files(st->results_dir);
     snprintf(path, sizeof path, "%s/rotord.db", dir);
     if (sqlite3_open_v2(path, &st->db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE |
                                            SQLITE_OPEN_NOMUTEX, NULL) != SQLITE_OK) {

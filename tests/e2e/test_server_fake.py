@@ -205,6 +205,9 @@ def test_etag_gives_304():
     check(s2 == 304 and b2 == b"" and h2["etag"] == h["etag"], (s2, h2))
     s3, h3, b3 = D.http("GET", "/v1/jobs/" + doc["id"], headers={"If-None-Match": '"x"'})
     check(s3 == 200)
+    s4, h4, b4 = D.http("GET", "/v1/jobs/" + doc["id"],
+                        headers={"If-None-Match": '"x", W/%s' % h["etag"]})
+    check(s4 == 304, s4)
 
 
 def test_long_poll_returns_on_change_and_at_the_deadline():
