@@ -1,0 +1,25 @@
+#!/bin/sh
+# make test-browser: the dashboard test (test_dashboard.js) in Debian's
+# chromium, driven by playwright-core from npm, against BUILD_DIR/rotord.
+#   tests/browser/run.sh BUILD_DIR
+# Installs what is missing: chromium and nodejs (deps/install.sh tools),
+# npm (Debian's npm package, which plain Debian 12 needs besides nodejs),
+# and playwright-core from the committed package-lock.json.
+set -eu
+build=${1:-build}
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+if [ ! -x /usr/bin/chromium ] || ! command -v node >/dev/null 2>&1; then
+  "$root/deps/install.sh" tools
+fi
+if ! command -v npm >/dev/null 2>&1; then
+  SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  echo "test-browser: installing npm" >&2
+  $SUDO apt-get install -y -qq --no-install-recommends npm
+fi
+if [ ! -f "$here/node_modules/playwright-core/package.json" ] ||
+   [ "$here/package-lock.json" -nt "$here/node_modules/.package-lock.json" ]; then
+  (cd "$here" && npm ci --no-audit --no-fund --loglevel=error)
+fi
+mkdir -p "$root/out"
+exec node "$here/test_dashboard.js" "$build" "$root/out/dashboard.png"
