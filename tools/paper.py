@@ -58,8 +58,8 @@ def main():
     lines = []
     out = lines.append
 
-    out("| attitude | G | rub | disk 1 x p2p [um] | disk 1 y p2p [um] | y mean [um] | strongest Y orders | rub contact (disk 1) |")
-    out("|---|---|---|---|---|---|---|---|")
+    out("| attitude | G | rub | x p2p [um] | y p2p [um] | x mean [um] | y mean [um] | peak abs x [um] | peak abs y [um] | strongest Y orders | rub contact |")
+    out("|---|---|---|---|---|---|---|---|---|---|---|")
     for att in ATTITUDES:
         for G in LOADS:
             for rub in (True, False):
@@ -68,15 +68,17 @@ def main():
                 name = "response-%s-G%g-%s.json" % (att, G, "rub" if rub else "norub")
                 doc = run(rotor, req, os.path.join(args.out, name), args.threads)
                 if "failed" in doc:
-                    out("| %s | %g | %s | failed: %s |  |  |  |  |" % (att, G, "on" if rub else "off",
-                                                                   doc["failed"][:80]))
+                    out("| %s | %g | %s | failed: %s |" % (att, G, "on" if rub else "off",
+                                                        doc["failed"][:80]))
                     continue
                 st = doc["orbit"][0]["stats"]
                 sp = doc["spectrum"][0]
                 contact = doc.get("rub", {}).get("disk1", {}).get("contact_fraction")
-                out("| %s | %g | %s | %.1f | %.1f | %.1f | %s | %s |" % (
+                peak = {a: 1e6 * max(abs(st[a]["min"]), abs(st[a]["max"])) for a in "xy"}
+                out("| %s | %g | %s | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %s | %s |" % (
                     att, G, "on" if rub else "off", 1e6 * st["x"]["p2p"], 1e6 * st["y"]["p2p"],
-                    1e6 * st["y"]["mean"], strongest_orders(sp["peaks_y"]),
+                    1e6 * st["x"]["mean"], 1e6 * st["y"]["mean"], peak["x"], peak["y"],
+                    strongest_orders(sp["peaks_y"]),
                     "%.0f%%" % (100 * contact) if contact is not None else "-"))
     out("")
     out("Bifurcations of disk 1 y, G = 2, speed 500..3000 rad/s step %g:" % args.step)
