@@ -124,6 +124,31 @@ def test_sse_on_a_sweep():
     check(s == 200 and len(res["bifurcation"]["values"]) == 21, s)
 
 
+def test_sigkill_and_restart_completes_every_accepted_job():
+    import signal
+    d = Daemon(ROTORD, args=["--workers", "1"]).start()
+    try:
+        reqs = [{"analysis": "response", "speed": 2300 + 10 * i, "G": 2} for i in range(6)]
+        ids = [d.submit(r)["id"] for r in reqs]
+        d.wait_status(ids[0], ("running", "successful"))
+        time.sleep(0.05)
+        d.proc.send_signal(signal.SIGKILL)
+        d.proc.wait()
+        d.start()
+        rec = [l for l in d.lines if "recovered" in l]
+        check(rec, "the restart should recover unfinished jobs")
+        done = [d.wait_status(i, timeout=60)["status"] for i in ids]
+        print(rec[0].split(" info  ")[-1])
+        print("real engine, kill -9 and restart: %d accepted, %d successful" %
+              (len(ids), done.count("successful")))
+        check(done == ["successful"] * len(ids), done)
+        s, h, res = d.json("GET", "/v1/jobs/%s/result" % ids[-1])
+        rc, out, err = rotor("run", "-", stdin=json.dumps(reqs[-1]).encode())
+        check(rc == 0 and without_wall(res) == without_wall(json.loads(out)))
+    finally:
+        d.close()
+
+
 def test_daemon_exits_cleanly():
     import signal
     D.signal(signal.SIGTERM)
@@ -136,7 +161,7 @@ def test_daemon_exits_cleanly():
 TESTS = [test_paper_case_over_http_equals_rotor_run, test_cache_hit_and_idempotency,
          test_invalid_request_names_fields_by_pointer, test_validate_and_preset_equal_the_cli,
          test_cancel_a_long_sweep_and_409_while_running, test_sse_on_a_sweep,
-         test_daemon_exits_cleanly]
+         test_sigkill_and_restart_completes_every_accepted_job, test_daemon_exits_cleanly]
 
 
 def main():

@@ -260,6 +260,48 @@ def test_sse_streams_progress_then_end():
     check(all(k == "progress" for k in kinds[:-1]))
 
 
+def read_sse(port, job_id, timeout=30):
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=timeout)
+    conn.request("GET", "/v1/jobs/%s/events" % job_id,
+                 headers={"Authorization": "Bearer " + TOKEN})
+    r = conn.getresponse()
+    text = r.read().decode()
+    conn.close()
+    return r.status, text
+
+
+def test_many_streams_and_long_polls_at_once():
+    import threading
+    jobs = [D.submit(req(tasks=3, ms=100 + i, sequential=True))["id"] for i in range(8)]
+    out, errors = [], []
+
+    def sse(j):
+        try:
+            out.append(read_sse(D.port, j))
+        except Exception as e:  # noqa: BLE001
+            errors.append(repr(e))
+
+    def poll(j):
+        try:
+            D.wait_status(j, timeout=30)
+        except Exception as e:  # noqa: BLE001
+            errors.append(repr(e))
+
+    threads = [threading.Thread(target=sse, args=(j,)) for j in jobs for _ in range(5)]
+    threads += [threading.Thread(target=poll, args=(j,)) for j in jobs for _ in range(5)]
+    t0 = time.time()
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(60)
+    check(not errors, errors[:3])
+    check(len(out) == 40 and all(s == 200 and "event: end" in t for s, t in out),
+          [o[1][-200:] for o in out if "event: end" not in o[1]][:2])
+    check(time.time() - t0 < 20, "took %.1f s" % (time.time() - t0))
+    s, h, b = D.http("GET", "/healthz")
+    check(s == 200)
+
+
 def test_list_is_newest_first_and_paged():
     ids = [D.submit(req(ms=uniq_ms(0) + 5000, tasks=1))["id"] for _ in range(5)]
     seen, after = [], None
@@ -453,6 +495,7 @@ TESTS = [test_submit_poll_result, test_cache_hit_returns_the_successful_job,
          test_cancel_stops_a_running_job_within_a_second, test_etag_gives_304,
          test_long_poll_returns_on_change_and_at_the_deadline,
          test_sse_streams_progress_then_end,
+         test_many_streams_and_long_polls_at_once,
          test_list_is_newest_first_and_paged, test_validate_preset_health_metrics_openapi,
          test_queue_full_is_429_with_retry_after, test_small_job_is_not_starved_by_a_big_sweep,
          test_sigkill_and_restart_completes_every_accepted_job, test_sigterm_drains_and_exits_0,
