@@ -26,3 +26,6 @@ endif
 ifneq ($(shell grep -l 'task_done' api/internal.h 2>/dev/null),)
 $(BUILD)/obj/api/task_io.o: CFLAGS += -DAPI_JOB_TASK_DONE
 endif
+
+# server/mpi_runner.c uses api/task_io.h: the fake engine's stand-in.
+$(BUILD)/rotord-fake: $(BUILD)/obj/tests/fake/fake_task_io.o

@@ -18,9 +18,10 @@
  * Exit codes as rotor run, on every rank: 0 ok, 2 bad request (problem
  * document on rank 0's stderr), 1 run failed.  Progress on rank 0's stderr
  * when it is a terminal; --progress prints "progress DONE TOTAL" lines
- * instead (for a parent process, e.g. rotord).  --tasks-out FILE also
- * writes every task's exported result (for a parent that imports them
- * into its own job): per task, int64 LE index, int64 LE length, the blob.
+ * instead (for a parent process, e.g. rotord).  --tasks-out FILE ("-":
+ * stdout, which mpirun forwards from any node) also writes every task's
+ * exported result (api/task_io.h) for a parent that imports them into its
+ * own job: a line "task I HEX" per task, after the result document.
  */
 #include <errno.h>
 #include <mpi.h>
@@ -398,26 +399,30 @@ static int run_worker(api_job *job)
 
 /* ---- main ----------------------------------------------------------------------- */
 
-/* Every task's export into path (see the top).  0, or -1 with errno. */
+/* Every task's export into path ("-" = stdout) as text lines
+ * "task I HEX" (see the top).  0, or -1 with errno. */
 static int write_tasks(const char *path, const api_job *job)
 {
-    FILE *f = fopen(path, "wb");
+    static const char digits[] = "0123456789abcdef";
+    FILE *f = strcmp(path, "-") == 0 ? stdout : fopen(path, "wb");
     int bad = !f;
     for (int i = 0; !bad && i < api_job_task_count(job); i++) {
         char *blob = NULL;
         size_t len = 0;
-        unsigned char hdr[HDR];
         if (api_job_task_export(job, i, &blob, &len) != API_OK) {
             errno = ENOMEM;
             bad = 1;
             break;
         }
-        put_i64(hdr, i);
-        put_i64(hdr + 8, (int64_t)len);
-        bad = fwrite(hdr, 1, HDR, f) != HDR || fwrite(blob, 1, len, f) != len;
+        bad = fprintf(f, "task %d ", i) < 0;
+        for (size_t k = 0; !bad && k < len; k++) {
+            unsigned char b = (unsigned char)blob[k];
+            bad = putc(digits[b >> 4], f) == EOF || putc(digits[b & 15], f) == EOF;
+        }
+        bad = bad || putc('\n', f) == EOF;
         free(blob);
     }
-    if (f && fclose(f) != 0)
+    if (f && (f == stdout ? fflush(f) : fclose(f)) != 0)
         bad = 1;
     return bad ? -1 : 0;
 }

@@ -13,9 +13,12 @@ const char srv_config_usage[] =
     "usage: rotord [--listen HOST:PORT] [--data DIR] [--workers N] [--token-file F]\n"
     "              [--log-level error|warn|info|debug] [--queue-max N]\n"
     "              [--http-threads N] [--drain-timeout S] [--web-dir DIR] [--openapi F]\n"
+    "              [--mpi-launcher 'mpirun -np 8 --hostfile hosts'] [--mpi-threshold N]\n"
     "Each flag also from the environment: ROTORD_LISTEN, ROTORD_DATA, ROTORD_WORKERS,\n"
     "ROTORD_TOKEN_FILE, ROTORD_LOG_LEVEL, ROTORD_QUEUE_MAX, ROTORD_HTTP_THREADS,\n"
-    "ROTORD_DRAIN_TIMEOUT, ROTORD_WEB_DIR, ROTORD_OPENAPI.\n";
+    "ROTORD_DRAIN_TIMEOUT, ROTORD_WEB_DIR, ROTORD_OPENAPI, ROTORD_MPI_LAUNCHER,\n"
+    "ROTORD_MPI_THRESHOLD.  Sweeps of at least --mpi-threshold points (default 100)\n"
+    "run as '<launcher> rotor-sweep' when a launcher is given (docs/cluster.md).\n";
 
 typedef struct option_def {
     const char *flag, *env;
@@ -33,6 +36,8 @@ static const option_def options[] = {
     STR_OPT("--token-file", "ROTORD_TOKEN_FILE", token_file),
     STR_OPT("--web-dir", "ROTORD_WEB_DIR", web_dir),
     STR_OPT("--openapi", "ROTORD_OPENAPI", openapi),
+    STR_OPT("--mpi-launcher", "ROTORD_MPI_LAUNCHER", mpi_launcher),
+    INT_OPT("--mpi-threshold", "ROTORD_MPI_THRESHOLD", mpi_threshold, 1, 1000000),
     INT_OPT("--workers", "ROTORD_WORKERS", workers, 1, 1024),
     INT_OPT("--http-threads", "ROTORD_HTTP_THREADS", http_threads, 1, 256),
     INT_OPT("--queue-max", "ROTORD_QUEUE_MAX", queue_max, 1, 10000000),
@@ -85,6 +90,7 @@ int srv_config_parse(srv_config *c, int argc, char **argv, char *err, size_t err
     c->log_level = SRV_LOG_INFO;
     c->drain_s = 5;
     c->conn_timeout_s = 30;
+    c->mpi_threshold = 100;
     for (size_t i = 0; i < NOPTIONS; i++) {
         const char *v = getenv(options[i].env);
         if (v != NULL && *v != '\0' && set_option(c, &options[i], v, err, errsz) != 0)

@@ -20,6 +20,8 @@ typedef struct srv_config {
     int log_level;
     int drain_s;
     int conn_timeout_s;
+    char mpi_launcher[2048];   /* "" = off (server/mpi_runner.h) */
+    int mpi_threshold;         /* sweep points that go to MPI */
 } srv_config;
 
 /* Fills c from defaults, the environment, then argv.  Returns 0, 1 for

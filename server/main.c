@@ -26,6 +26,7 @@
 #include "server/config.h"
 #include "server/http.h"
 #include "server/log.h"
+#include "server/mpi_runner.h"
 #include "server/queue.h"
 #include "server/store.h"
 #include "server/worker.h"
@@ -175,6 +176,10 @@ int main(int argc, char **argv)
     }
     srv_log_init((srv_log_level)cfg.log_level);
     openblas_set_num_threads(1);
+    if (mpi_runner_configure(cfg.mpi_launcher, cfg.mpi_threshold, NULL, err, sizeof err) != 0) {
+        srv_log(SRV_LOG_ERROR, "%s", err);
+        return 2;
+    }
 
     if (pipe(signal_pipe) != 0) {
         srv_log(SRV_LOG_ERROR, "cannot create the signal pipe");
@@ -233,7 +238,7 @@ int main(int argc, char **argv)
     char *colon = strrchr(host, ':');
     if (colon != NULL)
         *colon = '\0';
-    srv_log(SRV_LOG_INFO, "listening on http://%s:%d (data %s, %d workers, queue max %d%s)",
+    srv_log_always("listening on http://%s:%d (data %s, %d workers, queue max %d%s)",
             host, port, cfg.data, cfg.workers, cfg.queue_max,
             app.auth ? ", bearer tokens required" : "");
 
@@ -250,7 +255,7 @@ drain:
     worker_pool_join(pool);
     app.workers_up = 0;
     srv_http_stop(http, 2000);
-    srv_log(SRV_LOG_INFO, "stopped");
+    srv_log_always("stopped");
 done:
     queue_free(app.q);
     store_close(app.st);

@@ -9,6 +9,8 @@
 #include <string.h>
 #include <time.h>
 
+#include "server/mpi_runner.h"
+
 struct queue_job {
     queue_job *prev, *next;    /* arrival order */
     char id[SRV_ID_LEN + 1];
@@ -188,7 +190,8 @@ int queue_add(queue *q, const srv_job_view *v, api_job *api, int reserved)
     snprintf(j->analysis, sizeof j->analysis, "%s", v->analysis);
     j->status = SRV_JOB_ACCEPTED;   /* a running job restarts from scratch */
     j->api = api;
-    j->ntasks = api_job_task_count(api);
+    /* a sweep for MPI is one task here: the child runs its points */
+    j->ntasks = mpi_runner_wants(api) ? 1 : api_job_task_count(api);
     if (j->ntasks < 0)
         j->ntasks = 0;
     j->sequential = api_job_is_sequential(api);

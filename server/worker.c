@@ -7,6 +7,7 @@
 
 #include "server/log.h"
 #include "server/metrics.h"
+#include "server/mpi_runner.h"
 
 struct worker_pool {
     queue *q;
@@ -60,7 +61,9 @@ static void *worker_main(void *arg)
             srv_log(SRV_LOG_DEBUG, "job %s running", t.id);
         }
         api_status rc = API_OK;
-        if (t.index >= 0)
+        if (t.index >= 0 && mpi_runner_wants(t.api))
+            rc = mpi_runner_run(t.api, t.cancel, queue_progress, &t);
+        else if (t.index >= 0)
             rc = api_job_run_task(t.api, t.index, t.cancel, queue_progress, &t);
         if (rc != API_OK)
             srv_log(SRV_LOG_DEBUG, "job %s task %d: status %d", t.id, t.index, (int)rc);
