@@ -22,10 +22,8 @@ void srv_log_init(srv_log_level level) { log_level = (int)level; }
 
 int srv_log_enabled(srv_log_level level) { return (int)level <= log_level; }
 
-void srv_log(srv_log_level level, const char *fmt, ...)
+static void log_line(srv_log_level level, const char *fmt, va_list ap)
 {
-    if (!srv_log_enabled(level))
-        return;
     char line[2048];
     struct timespec ts;
     struct tm tm;
@@ -34,10 +32,7 @@ void srv_log(srv_log_level level, const char *fmt, ...)
     int n = snprintf(line, sizeof line, "%04d-%02d-%02dT%02d:%02d:%02d.%03ldZ %-5s ",
                      tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday, tm.tm_hour,
                      tm.tm_min, tm.tm_sec, ts.tv_nsec / 1000000L, log_names[level]);
-    va_list ap;
-    va_start(ap, fmt);
     int m = vsnprintf(line + n, sizeof line - (size_t)n - 1, fmt, ap);
-    va_end(ap);
     size_t len = (size_t)n + (m < 0 ? 0 : (size_t)m);
     if (len > sizeof line - 2)
         len = sizeof line - 2;
@@ -48,4 +43,22 @@ void srv_log(srv_log_level level, const char *fmt, ...)
     line[len++] = '\n';
     ssize_t w = write(STDERR_FILENO, line, len);
     (void)w;
+}
+
+void srv_log(srv_log_level level, const char *fmt, ...)
+{
+    if (!srv_log_enabled(level))
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    log_line(level, fmt, ap);
+    va_end(ap);
+}
+
+void srv_log_always(const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    log_line(SRV_LOG_INFO, fmt, ap);
+    va_end(ap);
 }

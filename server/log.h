@@ -20,5 +20,7 @@ void srv_log_init(srv_log_level level);
 int srv_log_enabled(srv_log_level level);
 void srv_log(srv_log_level level, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));
+/* An info line printed whatever the level (start-up and shutdown). */
+void srv_log_always(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 
 #endif

@@ -238,7 +238,7 @@ int main(int argc, char **argv)
     char *colon = strrchr(host, ':');
     if (colon != NULL)
         *colon = '\0';
-    srv_log(SRV_LOG_INFO, "listening on http://%s:%d (data %s, %d workers, queue max %d%s)",
+    srv_log_always("listening on http://%s:%d (data %s, %d workers, queue max %d%s)",
             host, port, cfg.data, cfg.workers, cfg.queue_max,
             app.auth ? ", bearer tokens required" : "");
 
@@ -255,7 +255,7 @@ drain:
     worker_pool_join(pool);
     app.workers_up = 0;
     srv_http_stop(http, 2000);
-    srv_log(SRV_LOG_INFO, "stopped");
+    srv_log_always("stopped");
 done:
     queue_free(app.q);
     store_close(app.st);
