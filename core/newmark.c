@@ -119,13 +119,12 @@ static void channel_z(const integrator *it, const double *x, double *z)
     }
 }
 
-/* Solves the m x m system A d = r in place by Gaussian elimination with
- * partial pivoting; d overwrites r.  Returns 0, or -1 when singular.
- * Inlined with constant m for the common sizes (4: two bearings; 8: two
- * bearings and two rubbing disks) so that the compiler unrolls it: it runs
- * in every Newton iteration. */
-static inline __attribute__((always_inline)) int solve_m(double *restrict A, double *restrict r,
-                                                         const int m)
+/* LU factorisation with partial pivoting of the m x m matrix A in place,
+ * the row interchanges in piv.  Returns 0, or -1 when singular.  Inlined
+ * with constant m for the common sizes (4: two bearings; 8: two bearings
+ * and two rubbing disks): it runs in every Newton iteration. */
+static inline __attribute__((always_inline)) int lu_m(double *restrict A, int *restrict piv,
+                                                      const int m)
 {
     for (int k = 0; k < m; k++) {
         int p = k;
@@ -139,23 +138,40 @@ static inline __attribute__((always_inline)) int solve_m(double *restrict A, dou
         }
         if (!(best > 0))
             return -1;
-        if (p != k) {
-            for (int j = k; j < m; j++) {
+        piv[k] = p;
+        if (p != k)
+            for (int j = 0; j < m; j++) {
                 double t = A[k * m + j];
                 A[k * m + j] = A[p * m + j];
                 A[p * m + j] = t;
             }
-            double t = r[k];
-            r[k] = r[p];
-            r[p] = t;
-        }
         double inv = 1 / A[k * m + k];
+        /* whole rows: the multipliers are kept left of the diagonal, the
+         * rest of the row gets exactly the operations of the textbook
+         * loop, and a loop of constant length m vectorises */
         for (int i = k + 1; i < m; i++) {
             double f = A[i * m + k] * inv;
-            for (int j = k + 1; j < m; j++)
+            for (int j = 0; j < m; j++)
                 A[i * m + j] -= f * A[k * m + j];
-            r[i] -= f * r[k];
+            A[i * m + k] = f;
         }
+    }
+    return 0;
+}
+
+/* Solves with the factors of lu_m; r is overwritten by the solution. */
+static inline __attribute__((always_inline)) void lu_solve_m(const double *restrict A,
+                                                             const int *restrict piv,
+                                                             double *restrict r, const int m)
+{
+    for (int k = 0; k < m; k++) {
+        if (piv[k] != k) {
+            double t = r[k];
+            r[k] = r[piv[k]];
+            r[piv[k]] = t;
+        }
+        for (int i = k + 1; i < m; i++)
+            r[i] -= A[i * m + k] * r[k];
     }
     for (int k = m - 1; k >= 0; k--) {
         double acc = r[k];
@@ -163,17 +179,23 @@ static inline __attribute__((always_inline)) int solve_m(double *restrict A, dou
             acc -= A[k * m + j] * r[j];
         r[k] = acc / A[k * m + k];
     }
-    return 0;
 }
 
-static int small_solve(double *A, double *r, int m)
+static int lu_factor(double *A, int *piv, int m)
 {
     switch (m) {
-    case 2: return solve_m(A, r, 2);
-    case 4: return solve_m(A, r, 4);
-    case 6: return solve_m(A, r, 6);
-    case 8: return solve_m(A, r, 8);
-    default: return solve_m(A, r, m);
+    case 4: return lu_m(A, piv, 4);
+    case 8: return lu_m(A, piv, 8);
+    default: return lu_m(A, piv, m);
+    }
+}
+
+static void lu_solve(const double *A, const int *piv, double *r, int m)
+{
+    switch (m) {
+    case 4: lu_solve_m(A, piv, r, 4); break;
+    case 8: lu_solve_m(A, piv, r, 8); break;
+    default: lu_solve_m(A, piv, r, m); break;
     }
 }
 
@@ -471,7 +493,14 @@ static rotor_status newmark_step(integrator *it, long k, rotor_error *err)
                 acc -= it->S[i * m + j] * it->F[j];
             z[i] = acc;
         }
-        int conv = 0, iter = 0;
+        /* Newton with the exact tangent.  Once a step has been taken, the
+         * next correction is first computed with the factors already at
+         * hand (the previous tangent): if that correction is within the
+         * tolerance the step is done; otherwise the tangent is rebuilt and
+         * factored for a full Newton step.  The check differs from the
+         * exact-tangent correction only by O(|dz_prev|) relative, far
+         * inside the tolerance, and saves one factorisation per step. */
+        int conv = 0, iter = 0, factored = 0, piv[MAX_M];
         double dmax = 0;
         while (iter < it->max_iter) {
             channel_forces(it, z, NULL);
@@ -481,19 +510,41 @@ static rotor_status newmark_step(integrator *it, long k, rotor_error *err)
                 for (int j = 0; j < m; j++)
                     acc += Si[j] * it->F[j];
                 g[i] = -acc;
-                /* A = I + S J, J block-diagonal 2x2 per channel */
-                for (int ch = 0; ch < it->n_ch; ch++) {
-                    const double *J = it->J + 4 * ch;
-                    double s0 = Si[2 * ch], s1 = Si[2 * ch + 1];
-                    A[i * m + 2 * ch] = s0 * J[0] + s1 * J[2];
-                    A[i * m + 2 * ch + 1] = s0 * J[1] + s1 * J[3];
-                }
-                A[i * m + i] += 1;
             }
-            if (small_solve(A, g, m) != 0)
-                return rotor_fail(err, ROTOR_ENOCONV, "newmark",
-                                  "singular Newton matrix at t = %.6g s (speed %g rad/s)", t1,
-                                  it->speed);
+            int chord = factored;
+            if (chord) {
+                double gc[MAX_M];
+                memcpy(gc, g, sizeof(double) * (size_t)m);
+                lu_solve(A, piv, gc, m);
+                dmax = 0;
+                for (int i = 0; i < m; i++) {
+                    double d = fabs(gc[i]);
+                    dmax = d > dmax ? d : dmax;
+                }
+                if (dmax <= lim)
+                    memcpy(g, gc, sizeof(double) * (size_t)m);
+                else
+                    chord = 0;
+            }
+            if (!chord) {
+                /* A = I + S J, J block-diagonal 2x2 per channel */
+                for (int i = 0; i < m; i++) {
+                    const double *Si = it->S + i * m;
+                    for (int ch = 0; ch < it->n_ch; ch++) {
+                        const double *J = it->J + 4 * ch;
+                        double s0 = Si[2 * ch], s1 = Si[2 * ch + 1];
+                        A[i * m + 2 * ch] = s0 * J[0] + s1 * J[2];
+                        A[i * m + 2 * ch + 1] = s0 * J[1] + s1 * J[3];
+                    }
+                    A[i * m + i] += 1;
+                }
+                if (lu_factor(A, piv, m) != 0)
+                    return rotor_fail(err, ROTOR_ENOCONV, "newmark",
+                                      "singular Newton matrix at t = %.6g s (speed %g rad/s)", t1,
+                                      it->speed);
+                factored = 1;
+                lu_solve(A, piv, g, m);
+            }
             iter++;
             dmax = 0;
             for (int i = 0; i < m; i++) {
