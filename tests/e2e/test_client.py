@@ -4,6 +4,7 @@ and the plots.  Stdlib only; the plot test runs /usr/bin/python3 when it
 has matplotlib and is skipped (reported) otherwise."""
 import csv
 import glob
+import io
 import json
 import os
 import signal
@@ -155,6 +156,43 @@ def test_grid_expansion():
     check(req["solver"] == {"steps_per_rev": 64}, req)
 
 
+def test_batch_jsonl_rerun_and_progress():
+    """A JSON Lines batch; run again, it keeps the result files; the
+    progress bar on a terminal."""
+    work = tempfile.mkdtemp(dir=D.tmp.name)
+    jsonl = os.path.join(work, "reqs.jsonl")
+    with open(jsonl, "w") as f:
+        f.write("# two requests\n%s\n\n%s\n" % (json.dumps(PAPER), json.dumps(dict(PAPER, G=1))))
+    out_dir = os.path.join(work, "out")
+    for attempt in (1, 2):
+        rc, out, err = cli("batch", "--jsonl", jsonl, "-o", out_dir)
+        check(rc == 0, err)
+        with open(os.path.join(out_dir, "summary.csv")) as f:
+            rows = list(csv.DictReader(f))
+        check([r["name"] for r in rows] == ["0001", "0002"], rows)
+        check(all(r["status"] == "successful" for r in rows), rows)
+        if attempt == 2:
+            check(all(r["cached"] == "file" for r in rows), rows)
+    with open(os.path.join(out_dir, "0002.json")) as f:
+        check(json.load(f)["request"]["G"] == 1)
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+    tty = Tty()
+    bar = batch.Progress(2, tty)
+    bar.finished("a", "successful")
+    bar.finished("b", "failed")
+    text = tty.getvalue()
+    check(text.startswith("\r[###############...............] 1/2 done, 0 failed"), repr(text))
+    check("2/2 done, 1 failed" in text and text.endswith("\n"), repr(text))
+    bad = os.path.join(work, "bad.jsonl")
+    with open(bad, "w") as f:
+        f.write('{"analysis": "response"}\n[1]\n')
+    rc, out, err = cli("batch", "--jsonl", bad, "-o", out_dir)
+    check(rc == 1 and "bad.jsonl:2" in err, (rc, err))
+
+
 def test_batch_survives_restart():
     """8 jobs on a daemon with 1 worker.  The batch starts while the daemon
     is down (submissions retry), the daemon comes up, and is stopped and
@@ -258,6 +296,7 @@ def main():
     try:
         return run([test_submit_wait_result, test_problem_exceptions,
                     test_events_validate_preset, test_cli_commands, test_grid_expansion,
+                    test_batch_jsonl_rerun_and_progress,
                     test_batch_survives_restart, test_plot])
     finally:
         D.close()
