@@ -11,6 +11,7 @@
  */
 #include "core/internal.h"
 
+#include <cblas.h>
 #include <lapacke.h>
 #include <math.h>
 #include <stdio.h>
@@ -324,16 +325,26 @@ static rotor_status integrator_init(integrator *it, const rotor_system *sys, con
         free(Kinv);
         return rotor_fail(err, ROTOR_ESINGULAR, "newmark", "effective stiffness is singular");
     }
-    /* P = Kinv [a0 M + a1 D | a2 M + a4 D | a3 M + a5 D] */
+    /* P = Kinv [a0 M + a1 D | a2 M + a4 D | a3 M + a5 D], stored by columns */
     const double cm[3] = {a0, a2, a3}, cd[3] = {a1, a4, a5};
-    for (int i = 0; i < n; i++)
-        for (int blk = 0; blk < 3; blk++)
-            for (int j = 0; j < n; j++) {
-                double s = 0;
-                for (int k = 0; k < n; k++)
-                    s += Kinv[i * n + k] * (cm[blk] * sys->M[k * n + j] + cd[blk] * it->D[k * n + j]);
-                it->P[(size_t)(blk * n + j) * n + i] = s;
-            }
+    double *Q = dense_alloc(n, n), *R = dense_alloc(n, n);
+    if (!Q || !R) {
+        free(Q);
+        free(R);
+        free(Kinv);
+        return rotor_fail(err, ROTOR_ENOMEM, "newmark", "out of memory");
+    }
+    for (int blk = 0; blk < 3; blk++) {
+        for (size_t i = 0; i < nn; i++)
+            Q[i] = cm[blk] * sys->M[i] + cd[blk] * it->D[i];
+        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, n, n, 1.0, Kinv, n, Q, n, 0.0,
+                    R, n);
+        for (int i = 0; i < n; i++)
+            for (int j = 0; j < n; j++)
+                it->P[(size_t)(blk * n + j) * n + i] = R[(size_t)i * n + j];
+    }
+    free(Q);
+    free(R);
     dense_matvec(Kinv, n, n, it->f_const, it->kf);
     if (run->unbalance) {
         for (int d = 0; d < md->n_disks; d++) {
