@@ -518,7 +518,7 @@ function bifurcationChart(r) {
   return chart('bifurcation', {
     title: 'Bifurcation (Poincaré points by regime)', xlabel: paramLabel(b.param),
     ylabel: `${node} ${comp} (µm)`,
-    series: [...groups.entries()].sort().map(([regime, g]) => ({
+    series: [...groups.entries()].sort((a, b) => a[0].localeCompare(b[0])).map(([regime, g]) => ({
       label: regime, x: g.x, y: g.y, points: true, colour: REGIME_COLOURS[regime] || '#bcbd22',
     })),
   });
