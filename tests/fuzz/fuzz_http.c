@@ -11,9 +11,10 @@
  * Each input is sent as raw bytes on a fresh loopback connection, the
  * write side is shut, and the answer is read to EOF.  Failures (abort):
  * a sanitizer report in any daemon thread; an answer that does not start
- * with "HTTP/1."; a 500; no answer within 10 s; /healthz not 200 afterwards
+ * with "HTTP/1."; a 5xx other than 501/503/505; /healthz not 200 afterwards
  * (checked every 16 inputs and at the end).
  */
+#define _GNU_SOURCE   /* memmem */
 #include <arpa/inet.h>
 #include <errno.h>
 #include <netinet/in.h>
@@ -23,6 +24,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/socket.h>
 #include <sys/time.h>
 #include <unistd.h>
@@ -38,7 +40,8 @@ static srv_app app;
 static struct MHD_Daemon *http;
 static worker_pool *pool;
 static int port;
-static char dir[] = "/tmp/fuzz-http-XXXXXX";
+/* /dev/shm: the store's fsyncs cost nothing there */
+static char dir[64];
 
 static void die(const char *what, const char *in, size_t n, const char *out, size_t m)
 {
@@ -73,6 +76,8 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
     char err[256], path[512];
     signal(SIGPIPE, SIG_IGN);
     srv_log_init(getenv("FUZZ_HTTP_LOG") ? SRV_LOG_DEBUG : SRV_LOG_ERROR);
+    snprintf(dir, sizeof dir, "%s/fuzz-http-XXXXXX",
+             access("/dev/shm", W_OK) == 0 ? "/dev/shm" : "/tmp");
     if (mkdtemp(dir) == NULL) {
         perror("mkdtemp");
         exit(1);
@@ -101,8 +106,30 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
     return 0;
 }
 
+/* 1 when buf holds at least one whole answer: headers and, by
+ * Content-Length, the body (an answer without Content-Length, e.g. an SSE
+ * stream, is only whole at EOF). */
+static int answer_complete(const char *buf, size_t len)
+{
+    const char *end = memmem(buf, len, "\r\n\r\n", 4);
+    if (end == NULL)
+        return 0;
+    size_t head = (size_t)(end - buf) + 4;
+    for (const char *p = buf; p < end; p++) {
+        if ((p == buf || p[-1] == '\n') && strncasecmp(p, "Content-Length:", 15) == 0)
+            return len >= head + strtoull(p + 15, NULL, 10);
+    }
+    /* 1xx, 204, 304 and HEAD answers have no body */
+    return strncmp(buf + 9, "304", 3) == 0 || strncmp(buf + 9, "204", 3) == 0 ||
+           buf[9] == '1';
+}
+
 /* Sends n bytes, shuts the write side, reads the answer into buf (up to
- * cap, the rest is drained).  Returns the bytes kept, or -1 on timeout. */
+ * cap, the rest is drained) until EOF, until a whole answer is in and
+ * the daemon says nothing more for 10 ms (MHD keeps a half-closed
+ * connection open until its timeout), or until 150 ms pass with nothing
+ * (an unfinished request: MHD waits for the rest; we close).  Returns the
+ * bytes kept. */
 static ssize_t exchange(const char *in, size_t n, char *buf, size_t cap)
 {
     int s = socket(AF_INET, SOCK_STREAM, 0);
@@ -128,16 +155,14 @@ static ssize_t exchange(const char *in, size_t n, char *buf, size_t cap)
     struct timeval t0, t;
     gettimeofday(&t0, NULL);
     for (;;) {
+        int whole = got > 12 && answer_complete(buf, got < cap ? got : cap);
         struct pollfd p = {s, POLLIN, 0};
-        int pr = poll(&p, 1, 1000);
+        int pr = poll(&p, 1, whole ? 10 : 150);
         gettimeofday(&t, NULL);
-        if (pr == 0) {
-            if (t.tv_sec - t0.tv_sec >= 10) {
-                close(s);
-                return -1;
-            }
-            continue;
-        }
+        if (pr == 0)
+            break;   /* whole and quiet, or nothing for 150 ms: give up */
+        if (t.tv_sec - t0.tv_sec >= 10)
+            break;   /* a stream that keeps talking */
         char *dst = got < cap ? buf + got : sink;
         size_t room = got < cap ? cap - got : sizeof sink;
         ssize_t r = recv(s, dst, room, 0);
@@ -156,7 +181,9 @@ static void check_health(void)
 {
     static const char req[] = "GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";
     char buf[4096];
-    ssize_t m = exchange(req, sizeof req - 1, buf, sizeof buf);
+    ssize_t m = exchange(req, sizeof req - 1, buf, sizeof buf - 1);
+    if (m >= 0)
+        buf[m] = '\0';
     if (m < 12 || memcmp(buf, "HTTP/1.1 200", 12) != 0)
         die("/healthz does not answer 200", req, sizeof req - 1, buf, m < 0 ? 0 : (size_t)m);
 }
@@ -168,14 +195,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     const char *in = (const char *)data;
     ssize_t m = exchange(in, size, buf, sizeof buf - 1);
     if (m < 0)
-        die("no answer within 10 s", in, size, "", 0);
+        m = 0;
     buf[m] = '\0';
     /* Every answer on the connection (pipelined requests give several). */
     for (const char *p = buf; m > 0 && (p = strstr(p, "HTTP/1.")) != NULL; p += 7) {
         if (p != buf && p[-1] != '\n')
             continue;   /* inside a body */
         int code = atoi(p + 9);
-        if (code >= 500 && code != 503)
+        /* 501 and 505 are MHD's protocol answers, 503 the drain */
+        if (code >= 500 && code != 501 && code != 503 && code != 505)
             die("a 5xx answer", in, size, buf, (size_t)m);
     }
     if (m > 0 && strncmp(buf, "HTTP/1.", 7) != 0)
