@@ -415,6 +415,51 @@ static void test_sweep_threads_bitwise_equal(void **state)
     rotor_sweep_free(b);
 }
 
+/* Continuation: a sequential sweep whose point i starts from point i-1's
+ * end state (and cage clock).  Without a transient, a point's first
+ * Poincare sample is its initial state: the static equilibrium for an
+ * independent point, one revolution after the previous point's last sample
+ * for a continued one. */
+static void test_continuation_carries_the_state(void **state)
+{
+    (void)state;
+    rotor_model m;
+    rotor_model_paper(&m);
+    rotor_point base;
+    base.model = m;
+    rotor_system *s = make(&m);
+    rotor_run_defaults(s, 1000, &base.run);
+    double ystatic = rotor_system_static(s)[5];
+    rotor_system_free(s);
+    base.run.solver.transient_revs = 0;
+    base.run.solver.record_revs = 200;
+    double v[2] = {1000, 1000};
+    rotor_sweep *sw[2];
+    rotor_error err;
+    for (int c = 0; c < 2; c++) {
+        rotor_sweep_config cfg = {.analysis = ROTOR_ANALYSIS_BIFURCATION, .dof = 5,
+                                  .continuation = c};
+        assert_int_equal(rotor_sweep_create(&cfg, &base, v, 2, set_speed, NULL, &sw[c], &err),
+                         ROTOR_OK);
+        assert_int_equal(rotor_sweep_is_sequential(sw[c]), c);
+        for (int i = 0; i < 2; i++)
+            assert_int_equal(rotor_sweep_run_task(sw[c], i, NULL, &err), ROTOR_OK);
+    }
+    const rotor_point_result *a1 = rotor_sweep_result(sw[0], 1), *c0 = rotor_sweep_result(sw[1], 0),
+                             *c1 = rotor_sweep_result(sw[1], 1);
+    /* the first points agree bitwise; the independent second starts at rest */
+    assert_memory_equal(rotor_sweep_result(sw[0], 0)->poincare, c0->poincare,
+                        sizeof(double) * c0->n_poincare);
+    assert_true(a1->poincare[0] == ystatic);
+    /* the continued one starts on the settled orbit */
+    double last = c0->poincare[c0->n_poincare - 1];
+    assert_true(c1->poincare[0] != ystatic);
+    if (fabs(c1->poincare[0] - last) > 1e-3 * c0->p2p)
+        fail_msg("continued start %.12g, previous orbit %.12g", c1->poincare[0], last);
+    rotor_sweep_free(sw[0]);
+    rotor_sweep_free(sw[1]);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -428,6 +473,7 @@ int main(void)
         cmocka_unit_test(test_gyroscopic_split_rigid_disk_limit),
         cmocka_unit_test(test_critical_speed_matches_response_peak),
         cmocka_unit_test(test_sweep_threads_bitwise_equal),
+        cmocka_unit_test(test_continuation_carries_the_state),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     rotor_spectrum_cleanup();
