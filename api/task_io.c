@@ -14,10 +14,10 @@
  * through a cast is defined behaviour.  Its arrays are malloc'd as core
  * itself does, so rotor_sweep_free() (or a re-run of the task) frees them.
  *
- * Where api/job.c makes the sweep lazily (with the first task run) and
- * records each task's end in job->task_done, mk/mpi.mk defines
- * API_JOB_TASK_DONE for this file; an import then needs one task of the
- * job to have run in this process first (the sweep exists).
+ * api/job.c makes the sweep with the first task that runs, and records
+ * each task's end in job->task_done: an import needs one task of the job
+ * to have run in this process first (the sweep exists), and marks its own
+ * task done.
  */
 #include <stdint.h>
 #include <stdlib.h>
@@ -300,8 +300,6 @@ api_status api_job_task_import(api_job *job, int i, const char *blob, size_t len
     rotor_point_result *slot = (rotor_point_result *)rotor_sweep_result(job->sweep, i);
     slot_release(slot);
     *slot = t;
-#ifdef API_JOB_TASK_DONE
     job->task_done[i] = 1;
-#endif
     return API_OK;
 }

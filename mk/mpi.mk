@@ -20,12 +20,5 @@ unit: $(BUILD)/rotor-sweep
 e2e: $(BUILD)/rotor-sweep
 endif
 
-# Bridge while api/job.c changes: where it makes a sweep lazily and marks
-# each task's end in job->task_done (api/internal.h), an imported task is
-# marked too (api/task_io.c).  Drop this once that change has landed.
-ifneq ($(shell grep -l 'task_done' api/internal.h 2>/dev/null),)
-$(BUILD)/obj/api/task_io.o: CFLAGS += -DAPI_JOB_TASK_DONE
-endif
-
 # server/mpi_runner.c uses api/task_io.h: the fake engine's stand-in.
 $(BUILD)/rotord-fake: $(BUILD)/obj/tests/fake/fake_task_io.o
