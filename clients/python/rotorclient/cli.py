@@ -5,7 +5,7 @@
     python3 -m rotorclient list [--status S] [--limit N]
     python3 -m rotorclient events ID | validate REQ.json | preset
     python3 -m rotorclient batch (--jsonl F | --grid K=V1,V2 ...) [--base REQ] -o DIR
-    python3 -m rotorclient plot RESULT.json|ID [-o DIR] [--kind orbit,spectrum,...]
+    python3 -m rotorclient plot RESULT.json|ID... [-o DIR] [--kind orbit,spectrum,...]
 
 The daemon is --url (default $ROTORD_URL or http://127.0.0.1:8080), the
 token --token (default $ROTORD_TOKEN).  REQ may be "-" for stdin.  Exit
@@ -130,20 +130,23 @@ def cmd_batch(c, a):
 
 def cmd_plot(c, a):
     from . import plot
-    if os.path.exists(a.source):
-        result = read_json(a.source)
-        stem = os.path.splitext(os.path.basename(a.source))[0]
-    else:
-        result = c.result(a.source)
-        stem = a.source[:8]
     kinds = [k for k in (a.kind or "").split(",") if k]
-    try:
-        paths = plot.plot_result(result, a.output, stem, kinds)
-    except plot.MatplotlibMissing as e:
-        print(e, file=sys.stderr)
-        return 3
-    for p in paths:
-        print(p)
+    for source in a.sources:
+        if os.path.exists(source):
+            result = read_json(source)
+            stem = os.path.splitext(os.path.basename(source))[0]
+        else:
+            result = c.result(source)
+            stem = source[:8]
+        try:
+            paths = plot.plot_result(result, a.output, stem, kinds)
+        except plot.MatplotlibMissing as e:
+            print(e, file=sys.stderr)
+            return 3
+        except ValueError as e:
+            raise ValueError("%s: %s" % (source, e)) from None
+        for p in paths:
+            print(p)
     return 0
 
 
@@ -205,7 +208,8 @@ def parser():
     s.set_defaults(fn=cmd_batch)
 
     s = sub.add_parser("plot", help="PNG plots of a result (needs matplotlib)")
-    s.add_argument("source", help="result JSON file, or a job id to fetch")
+    s.add_argument("sources", nargs="+", metavar="RESULT",
+                   help="result JSON file, or a job id to fetch; several allowed")
     s.add_argument("-o", "--output", default=".", help="directory (default: here)")
     s.add_argument("--kind", help="comma list of orbit,spectrum,bifurcation,waterfall,campbell")
     s.set_defaults(fn=cmd_plot)

@@ -179,6 +179,9 @@ def plot_result(result, out_dir, stem="result", kinds=None):
     members for) as OUT_DIR/STEM-KIND.png; returns the paths."""
     _pyplot()
     available = [k for k in PLOTS if result.get(k)]
+    if not available:
+        raise ValueError("nothing to plot: not a result document with orbit, spectrum, "
+                         "bifurcation, waterfall or campbell")
     wanted = available if not kinds else [k for k in kinds if k in available]
     missing = sorted(set(kinds or []) - set(available))
     if missing:
