@@ -74,7 +74,7 @@ tsan: deps
 
 # --- valgrind ------------------------------------------------------------
 valgrind: all
-	@tests/valgrind/run.sh $(BUILD)
+	@python3 tests/valgrind/run.py $(BUILD)
 
 # --- soak ----------------------------------------------------------------
 soak: all

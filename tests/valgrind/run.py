@@ -1,0 +1,140 @@
+"""make valgrind: memcheck on the CLI and one rotord session.
+
+Runs under `valgrind --leak-check=full --error-exitcode=99` (definite and
+indirect leaks count as errors; suppressions in tests/valgrind/rotor.supp):
+  rotor preset paper; rotor validate (good, bad); rotor run (response,
+  2-point sweep on 2 threads, a diverging run); and rotord: start, submit a
+  small job, wait, fetch the result, a bad request, validate, metrics, an
+  SSE stream, SIGTERM; it must exit 0.
+Each line: "PASS|FAIL name (exit code, seconds)"; the last "N passed, N failed".
+Usage: python3 tests/valgrind/run.py [BUILD_DIR]
+"""
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "fake"))
+from harness import Daemon  # noqa: E402
+
+BUILD = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else "build")
+VG = ["valgrind", "--leak-check=full", "--show-leak-kinds=definite,indirect",
+      "--errors-for-leak-kinds=definite,indirect", "--error-exitcode=99",
+      "--num-callers=30", "--suppressions=" + os.path.join(HERE, "rotor.supp")]
+SOLVER = {"transient_revs": 2, "record_revs": 8, "steps_per_rev": 16}
+RESPONSE = {"analysis": "response", "speed": 2400, "attitude": "pitch", "G": 2,
+            "rub": {"disk1": True, "disk2": True}, "solver": SOLVER}
+SWEEP = {"analysis": "bifurcation", "sweep": {"param": "speed", "values": [1200, 2400]},
+         "solver": SOLVER}
+DIVERGE = {"analysis": "response", "speed": 2400, "rub": {"disk1": True, "disk2": True},
+           "model": {"disks": {"disk1": {"rub": {"mu": 0.3}}}},
+           "solver": {"transient_revs": 50, "record_revs": 16, "steps_per_rev": 64}}
+ENV = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+results = []
+
+
+def record(name, ok, detail):
+    results.append(ok)
+    print("%s %s (%s)" % ("PASS" if ok else "FAIL", name, detail))
+    sys.stdout.flush()
+
+
+def cli(name, args, want_rc, stdin=None):
+    t0 = time.time()
+    p = subprocess.run(VG + [os.path.join(BUILD, "rotor")] + args, input=stdin,
+                       capture_output=True, env=ENV, timeout=600)
+    ok = p.returncode == want_rc
+    record(name, ok, "exit %d, want %d, %.1f s" % (p.returncode, want_rc, time.time() - t0))
+    if not ok:
+        print(p.stderr.decode(errors="replace")[-4000:])
+
+
+def write(doc):
+    f = tempfile.NamedTemporaryFile("w", suffix=".json", delete=False)
+    json.dump(doc, f)
+    f.close()
+    return f.name
+
+
+def daemon_session():
+    t0 = time.time()
+    # Daemon runs "<binary> --listen ... --data ..."; the binary is a
+    # wrapper that puts valgrind in front of rotord.
+    wrapper = tempfile.NamedTemporaryFile("w", suffix=".sh", delete=False)
+    wrapper.write("#!/bin/sh\nexec %s %s \"$@\" --workers 1\n" % (
+        " ".join("'%s'" % a for a in VG), os.path.join(BUILD, "rotord")))
+    wrapper.close()
+    os.chmod(wrapper.name, 0o755)
+    d = Daemon(wrapper.name, token="vg-token-1", env={"OPENBLAS_NUM_THREADS": "1"})
+    problems = []
+    try:
+        d.start(timeout=120)
+        job = d.submit(RESPONSE)
+        done = d.wait_status(job["id"], timeout=300)
+        if done["status"] != "successful":
+            problems.append("job %s" % done["status"])
+        s, h, b = d.http("GET", "/v1/jobs/%s/result" % job["id"], timeout=60)
+        if s != 200:
+            problems.append("result %d" % s)
+        s, h, b = d.http("GET", "/v1/jobs/%s/events" % job["id"], timeout=60)
+        if s != 200 or b"event: end" not in b:
+            problems.append("events %d" % s)
+        s, h, b = d.http("POST", "/v1/jobs", {"analysis": "nope"})
+        if s != 400:
+            problems.append("bad request %d" % s)
+        s, h, b = d.http("POST", "/v1/validate", RESPONSE)
+        if s != 200:
+            problems.append("validate %d" % s)
+        for path in ("/metrics", "/healthz", "/v1/presets/paper", "/v1/jobs?limit=5"):
+            s, h, b = d.http("GET", path, timeout=60)
+            if s != 200:
+                problems.append("%s %d" % (path, s))
+        fail = d.submit(DIVERGE)
+        if d.wait_status(fail["id"], timeout=300)["status"] != "failed":
+            problems.append("diverging job did not fail")
+        d.signal(signal.SIGTERM)
+        rc = d.wait_exit(300)
+    except Exception as e:  # noqa: BLE001 - any failure is this case's
+        problems.append("%s: %s" % (type(e).__name__, e))
+        d.kill()
+        rc = d.proc.returncode if d.proc else -1
+    ok = rc == 0 and not problems
+    record("rotord session (submit, result, SSE, 400, validate, metrics, failed job, SIGTERM)",
+           ok, "exit %s, %.1f s%s" % (rc, time.time() - t0,
+                                      "; " + ", ".join(problems) if problems else ""))
+    if not ok:
+        print("\n".join(d.lines[-80:]))
+    d.tmp.cleanup()
+    os.unlink(wrapper.name)
+
+
+def main():
+    if subprocess.run(["valgrind", "--version"], capture_output=True).returncode != 0:
+        print("SKIP: valgrind not installed\n0 passed, 0 failed")
+        return 0
+    req, bad, sweep, div = write(RESPONSE), write({"analysis": "response", "G": -1}), \
+        write(SWEEP), write(DIVERGE)
+    try:
+        cli("rotor preset paper", ["preset", "paper"], 0)
+        cli("rotor validate (good)", ["validate", req], 0)
+        cli("rotor validate (bad, exit 2)", ["validate", bad], 2)
+        cli("rotor validate - (stdin)", ["validate", "-"], 0, json.dumps(RESPONSE).encode())
+        cli("rotor run response", ["run", req, "-o", os.devnull], 0)
+        cli("rotor run 2-point sweep on 2 threads", ["run", sweep, "--threads", "2", "-o",
+                                                     os.devnull], 0)
+        cli("rotor run diverging (exit 1)", ["run", div], 1)
+        daemon_session()
+    finally:
+        for f in (req, bad, sweep, div):
+            os.unlink(f)
+    failed = results.count(False)
+    print("%d passed, %d failed" % (len(results) - failed, failed))
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
