@@ -6,7 +6,8 @@
   - at no time are more jobs active than the bound;
   - 64 clients sending 1 MiB bodies at once (128 POSTs) are answered the same way;
   - rotord's peak RSS (VmHWM from /proc/PID/status) stays under
-    OVERLOAD_RSS_MB (default 400 MB), and /healthz answers throughout;
+    OVERLOAD_RSS_MB (default 400 MB; x3 for build-asan, x8 for
+    build-tsan), and /healthz answers throughout;
   - during the SIGTERM drain POSTs get 503 + Retry-After.
 
 Stdlib only; prints "N passed, N failed" last.
@@ -28,7 +29,9 @@ from harness import BUILD, Daemon, check, run  # noqa: E402
 ROTORD = os.path.join(BUILD, "rotord")
 TOKEN = "overload-" + uuid.uuid4().hex
 QUEUE_MAX = 4
-RSS_MB = int(os.environ.get("OVERLOAD_RSS_MB", "400"))
+# sanitizer builds carry shadow memory: a wider bound there
+RSS_MB = int(os.environ.get("OVERLOAD_RSS_MB", str(
+    400 * (8 if "tsan" in BUILD else 3 if "asan" in BUILD else 1))))
 D = None
 # a job of roughly a quarter of a second, so the queue stays full
 SOLVER = {"transient_revs": 400, "record_revs": 8, "steps_per_rev": 64}
