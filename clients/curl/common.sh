@@ -1,3 +1,4 @@
+# shellcheck shell=sh
 # Sourced by the scripts here.  ROTORD_URL (default http://127.0.0.1:8080)
 # is the daemon, ROTORD_TOKEN (optional) the bearer token.  The token goes
 # to curl through a temporary header file, not the command line (where

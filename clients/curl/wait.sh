@@ -2,6 +2,7 @@
 # wait.sh ID: long-polls GET /v1/jobs/ID?wait=30 until the job is
 # successful, failed or dismissed; prints the final job document.
 # Exit 0 when successful, 1 otherwise.  Retries while the daemon is down.
+# shellcheck source=clients/curl/common.sh
 . "$(dirname "$0")/common.sh"
 [ $# -eq 1 ] || usage "ID"
 while :; do

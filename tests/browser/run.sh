@@ -17,9 +17,10 @@ if ! command -v npm >/dev/null 2>&1; then
   echo "test-browser: installing npm" >&2
   $SUDO apt-get install -y -qq --no-install-recommends npm
 fi
-if [ ! -f "$here/node_modules/playwright-core/package.json" ] ||
-   [ "$here/package-lock.json" -nt "$here/node_modules/.package-lock.json" ]; then
+# node_modules/.installed-lock.json: the lock file it was installed from.
+if ! cmp -s "$here/package-lock.json" "$here/node_modules/.installed-lock.json"; then
   (cd "$here" && npm ci --no-audit --no-fund --loglevel=error)
+  cp "$here/package-lock.json" "$here/node_modules/.installed-lock.json"
 fi
 mkdir -p "$root/out"
 exec node "$here/test_dashboard.js" "$build" "$root/out/dashboard.png"
