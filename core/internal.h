@@ -95,6 +95,11 @@ void maneuver_loads(const rotor_system *sys, const rotor_maneuver *mv, double sp
 void system_linearised(const rotor_system *sys, const rotor_maneuver *mv, double speed,
                        double *K_lin, double *D);
 
+/* Newmark switches from the dense step (explicit inverse) to the band
+ * solver at this many DOF.  A test hook: not to be changed while runs are
+ * going on. */
+extern int rotor_newmark_banded_min_dof;
+
 /* ---- small dense helpers (row-major) --------------------------------------- */
 double *dense_alloc(int rows, int cols);   /* zeroed; free() */
 /* Inverts the n x n matrix A in place (LU).  Returns 0 or the LAPACK info. */

@@ -19,6 +19,10 @@
 #include <string.h>
 
 #define MAX_CH (ROTOR_MAX_BEARINGS + ROTOR_MAX_DISKS)
+
+/* From this many DOF on the step uses the band solver (bench/step_cost
+ * measures the crossover); tests lower it to compare the two paths. */
+int rotor_newmark_banded_min_dof = 64;
 #define MAX_M (2 * MAX_CH)
 
 typedef struct integrator {
@@ -30,7 +34,7 @@ typedef struct integrator {
     double ccos[MAX_CH], csin[MAX_CH];   /* cage angle of the current step */
     double bcos[MAX_CH], bsin[MAX_CH];   /* ball spacing 2 pi / Nb */
     double speed, dt;
-    double a0, a2, a3, dtg0, dtg1;     /* Newmark coefficients */
+    double a0, a1, a2, a3, a4, a5, dtg0, dtg1;   /* Newmark coefficients */
     double *P;       /* K_eff^-1 [a0 M + a1 D | a2 M + a4 D | a3 M + a5 D], n x 3n,
                         stored by columns (see axpy_columns) */
     double *W;       /* K_eff^-1 B^T, n x m, stored by columns */
@@ -44,6 +48,19 @@ typedef struct integrator {
     double *cosr, *sinr;   /* cos, sin of 2 pi k / spr */
     int spr;
     double F[MAX_M], J[MAX_M * 2];     /* channel forces, 2x2 tangents per channel */
+    /* banded path (large meshes): K_eff factored in band form with the
+     * DOF reordered so that each ring sits next to its bearing node; the
+     * step then needs M u + D w (sparse rows) and one band solve */
+    int banded;
+    int kl, ku, ldab;
+    double *AB;          /* band LU of K_eff, LAPACK column-major band storage */
+    int *bpiv;           /* its pivots */
+    int *perm;           /* band order -> global DOF */
+    int *row_ptr, *col;  /* sparse rows of the union pattern of M and D */
+    double *mval, *dval;
+    double *uw;          /* scratch: u, w (2n) and the permuted right-hand side (n) */
+    int n_unb;
+    struct { int dof; double u, cp, sp; } unb[ROTOR_MAX_DISKS];
     double tol;
     int max_iter;
     double bound;
@@ -53,6 +70,14 @@ typedef struct integrator {
 
 static void integrator_free(integrator *it)
 {
+    free(it->AB);
+    free(it->bpiv);
+    free(it->perm);
+    free(it->row_ptr);
+    free(it->col);
+    free(it->mval);
+    free(it->dval);
+    free(it->uw);
     free(it->P);
     free(it->W);
     free(it->kf);
@@ -200,6 +225,175 @@ static void lu_solve(const double *A, const int *piv, double *r, int m)
     }
 }
 
+/* The band path (MODEL.md s9 on large meshes): reorder the DOF so that the
+ * outer ring of each ball bearing follows its node, which makes K_eff, M
+ * and D banded; factor K_eff once (dgbtrf) and keep the sparse rows of M
+ * and D for the step's right-hand side.  Keff is the dense effective
+ * stiffness in global order. */
+static rotor_status banded_init(integrator *it, const rotor_run *run, const double *Keff,
+                                rotor_error *err)
+{
+    const rotor_system *sys = it->sys;
+    const rotor_model *md = &sys->model;
+    int n = it->n, m = it->m;
+    int *iperm = malloc(sizeof(int) * (size_t)n);
+    it->perm = malloc(sizeof(int) * (size_t)n);
+    it->row_ptr = malloc(sizeof(int) * (size_t)(n + 1));
+    it->bpiv = malloc(sizeof(int) * (size_t)n);
+    it->uw = dense_alloc(3 * n, 1);
+    if (!iperm || !it->perm || !it->row_ptr || !it->bpiv || !it->uw) {
+        free(iperm);
+        return rotor_fail(err, ROTOR_ENOMEM, "newmark", "out of memory");
+    }
+    int p = 0;
+    for (int node = 1; node <= sys->nodes; node++) {
+        for (int q = 0; q < 4; q++)
+            it->perm[p++] = 4 * (node - 1) + q;
+        for (int b = 0; b < md->n_bearings; b++)
+            if (md->bearings[b].node == node && sys->ring_dof[b] >= 0) {
+                it->perm[p++] = sys->ring_dof[b];
+                it->perm[p++] = sys->ring_dof[b] + 1;
+            }
+    }
+    for (int k = 0; k < n; k++)
+        iperm[it->perm[k]] = k;
+    /* bandwidths over the union pattern of K_eff, M and D */
+    int kl = 0, ku = 0, nnz = 0;
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < n; j++) {
+            size_t ij = (size_t)i * n + j;
+            if (Keff[ij] == 0 && sys->M[ij] == 0 && it->D[ij] == 0)
+                continue;
+            int d = iperm[i] - iperm[j];
+            kl = d > kl ? d : kl;
+            ku = -d > ku ? -d : ku;
+            nnz++;
+        }
+    it->kl = kl;
+    it->ku = ku;
+    it->ldab = 2 * kl + ku + 1;
+    it->AB = dense_alloc(it->ldab, n);
+    it->col = malloc(sizeof(int) * (size_t)(nnz > 0 ? nnz : 1));
+    it->mval = malloc(sizeof(double) * (size_t)(nnz > 0 ? nnz : 1));
+    it->dval = malloc(sizeof(double) * (size_t)(nnz > 0 ? nnz : 1));
+    if (!it->AB || !it->col || !it->mval || !it->dval) {
+        free(iperm);
+        return rotor_fail(err, ROTOR_ENOMEM, "newmark", "out of memory");
+    }
+    int e = 0;
+    for (int i = 0; i < n; i++) {
+        it->row_ptr[i] = e;
+        for (int j = 0; j < n; j++) {
+            size_t ij = (size_t)i * n + j;
+            if (Keff[ij] == 0 && sys->M[ij] == 0 && it->D[ij] == 0)
+                continue;
+            /* LAPACK band storage: A(r, c) at AB[kl + ku + r - c + c ldab] */
+            int r = iperm[i], c = iperm[j];
+            it->AB[(size_t)c * it->ldab + kl + ku + r - c] = Keff[ij];
+            if (sys->M[ij] != 0 || it->D[ij] != 0) {
+                it->col[e] = j;
+                it->mval[e] = sys->M[ij];
+                it->dval[e] = it->D[ij];
+                e++;
+            }
+        }
+    }
+    it->row_ptr[n] = e;
+    free(iperm);
+    if (LAPACKE_dgbtrf_work(LAPACK_COL_MAJOR, n, n, kl, ku, it->AB, it->ldab, it->bpiv) != 0)
+        return rotor_fail(err, ROTOR_ESINGULAR, "newmark", "effective stiffness is singular");
+    /* W = K_eff^-1 B^T, column by column */
+    double *rb = it->uw + 2 * n;
+    for (int c = 0; c < it->n_ch; c++)
+        for (int q = 0; q < 2; q++) {
+            memset(rb, 0, sizeof(double) * (size_t)n);
+            for (int k = 0; k < n; k++) {
+                int g = it->perm[k];
+                if (g == it->ch[c].a + q)
+                    rb[k] = 1;
+                else if (it->ch[c].b >= 0 && g == it->ch[c].b + q)
+                    rb[k] = -1;
+            }
+            LAPACKE_dgbtrs_work(LAPACK_COL_MAJOR, 'N', n, kl, ku, 1, it->AB, it->ldab, it->bpiv,
+                                rb, n);
+            for (int k = 0; k < n; k++)
+                it->W[(size_t)(2 * c + q) * n + it->perm[k]] = rb[k];
+        }
+    (void)m;
+    if (run->unbalance)
+        for (int d = 0; d < md->n_disks; d++) {
+            const rotor_disk *k = &md->disks[d];
+            it->unb[it->n_unb].dof = 4 * (k->node - 1);
+            it->unb[it->n_unb].u = k->m * k->e * run->speed * run->speed;
+            it->unb[it->n_unb].cp = cos(k->phase);
+            it->unb[it->n_unb].sp = sin(k->phase);
+            it->n_unb++;
+        }
+    it->banded = 1;
+    return ROTOR_OK;
+}
+
+/* Solves with the band LU of dgbtrf (LAPACK storage, 1-based pivots), as
+ * dgbtrs does.  Written out because dgbtrs makes one BLAS call per column,
+ * whose overhead dominates at these sizes (bench/step_cost, 72 DOF:
+ * 8.1 us per step with dgbtrs, 3.9 us with this loop, same load). */
+static void band_solve(const integrator *it, double *b)
+{
+    int n = it->n, kl = it->kl, kv = it->kl + it->ku, ld = it->ldab;
+    const double *AB = it->AB;
+    for (int j = 0; j < n - 1 && kl > 0; j++) {
+        int lm = kl < n - j - 1 ? kl : n - j - 1;
+        int l = it->bpiv[j] - 1;
+        if (l != j) {
+            double t = b[l];
+            b[l] = b[j];
+            b[j] = t;
+        }
+        const double *col = AB + (size_t)j * ld + kv + 1;
+        double bj = b[j];
+        for (int i = 0; i < lm; i++)
+            b[j + 1 + i] -= col[i] * bj;
+    }
+    for (int j = n - 1; j >= 0; j--) {
+        const double *col = AB + (size_t)j * ld + kv - j;   /* U(i, j) = col[i] */
+        b[j] /= col[j];
+        double bj = b[j];
+        int i0 = j - kv > 0 ? j - kv : 0;
+        for (int i = i0; i < j; i++)
+            b[i] -= col[i] * bj;
+    }
+}
+
+/* x_lin of the band path: r = f + M u + D w with u = a0 x + a2 v + a3 a,
+ * w = a1 x + a4 v + a5 a, then one band solve. */
+static void banded_linear(integrator *it, double c, double s)
+{
+    int n = it->n;
+    const double *x = it->xva, *v = it->xva + n, *a = it->xva + 2 * n;
+    double *u = it->uw, *w = it->uw + n, *rb = it->uw + 2 * n;
+    for (int i = 0; i < n; i++) {
+        u[i] = it->a0 * x[i] + it->a2 * v[i] + it->a3 * a[i];
+        w[i] = it->a1 * x[i] + it->a4 * v[i] + it->a5 * a[i];
+    }
+    double *r = it->xl;
+    for (int i = 0; i < n; i++) {
+        double acc = it->f_const[i];
+        for (int e = it->row_ptr[i]; e < it->row_ptr[i + 1]; e++)
+            acc += it->mval[e] * u[it->col[e]] + it->dval[e] * w[it->col[e]];
+        r[i] = acc;
+    }
+    for (int d = 0; d < it->n_unb; d++) {
+        /* f_x = u cos(th + phi), f_y = u sin(th + phi) (eq. 28) */
+        r[it->unb[d].dof] += it->unb[d].u * (c * it->unb[d].cp - s * it->unb[d].sp);
+        r[it->unb[d].dof + 1] += it->unb[d].u * (s * it->unb[d].cp + c * it->unb[d].sp);
+    }
+    for (int k = 0; k < n; k++)
+        rb[k] = r[it->perm[k]];
+    band_solve(it, rb);
+    for (int k = 0; k < n; k++)
+        r[it->perm[k]] = rb[k];
+}
+
 static rotor_status integrator_init(integrator *it, const rotor_system *sys, const rotor_run *run,
                                     double cage_phase, rotor_error *err)
 {
@@ -217,7 +411,6 @@ static rotor_status integrator_init(integrator *it, const rotor_system *sys, con
     it->cage_phase = cage_phase;
 
     size_t nn = (size_t)n * n;
-    it->P = dense_alloc(n, 3 * n);
     it->kf = dense_alloc(n, 1);
     it->uc = dense_alloc(n, 1);
     it->us = dense_alloc(n, 1);
@@ -230,7 +423,7 @@ static rotor_status integrator_init(integrator *it, const rotor_system *sys, con
     it->cosr = dense_alloc(it->spr, 1);
     it->sinr = dense_alloc(it->spr, 1);
     double *Kinv = dense_alloc(n, n);
-    if (!it->P || !it->kf || !it->uc || !it->us || !it->f_const || !it->K_lin || !it->D ||
+    if (!it->kf || !it->uc || !it->us || !it->f_const || !it->K_lin || !it->D ||
         !it->xva || !it->xl || !it->xo || !it->cosr || !it->sinr || !Kinv) {
         free(Kinv);
         return rotor_fail(err, ROTOR_ENOMEM, "newmark", "out of memory");
@@ -314,61 +507,73 @@ static rotor_status integrator_init(integrator *it, const rotor_system *sys, con
     double a0 = 1 / (beta * dt * dt), a1 = gamma / (beta * dt), a2 = 1 / (beta * dt),
            a3 = 1 / (2 * beta) - 1, a4 = gamma / beta - 1, a5 = dt / 2 * (gamma / beta - 2);
     it->a0 = a0;
+    it->a1 = a1;
     it->a2 = a2;
     it->a3 = a3;
+    it->a4 = a4;
+    it->a5 = a5;
     it->dtg0 = dt * (1 - gamma);
     it->dtg1 = dt * gamma;
 
     for (size_t i = 0; i < nn; i++)
         Kinv[i] = it->K_lin[i] + a0 * sys->M[i] + a1 * it->D[i];
-    if (dense_invert(Kinv, n) != 0) {
+    if (n >= rotor_newmark_banded_min_dof) {
+        rotor_status bst = banded_init(it, run, Kinv, err);
+        free(Kinv);
+        Kinv = NULL;
+        if (bst != ROTOR_OK)
+            return bst;
+    } else if (dense_invert(Kinv, n) != 0) {
         free(Kinv);
         return rotor_fail(err, ROTOR_ESINGULAR, "newmark", "effective stiffness is singular");
     }
-    /* P = Kinv [a0 M + a1 D | a2 M + a4 D | a3 M + a5 D], stored by columns */
-    const double cm[3] = {a0, a2, a3}, cd[3] = {a1, a4, a5};
-    double *Q = dense_alloc(n, n), *R = dense_alloc(n, n);
-    if (!Q || !R) {
+    if (!it->banded) {
+        /* P = Kinv [a0 M + a1 D | a2 M + a4 D | a3 M + a5 D], stored by columns */
+        const double cm[3] = {a0, a2, a3}, cd[3] = {a1, a4, a5};
+        double *Q = dense_alloc(n, n), *R = dense_alloc(n, n);
+        it->P = dense_alloc(n, 3 * n);
+        if (!Q || !R || !it->P) {
+            free(Q);
+            free(R);
+            free(Kinv);
+            return rotor_fail(err, ROTOR_ENOMEM, "newmark", "out of memory");
+        }
+        for (int blk = 0; blk < 3; blk++) {
+            for (size_t i = 0; i < nn; i++)
+                Q[i] = cm[blk] * sys->M[i] + cd[blk] * it->D[i];
+            cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, n, n, 1.0, Kinv, n, Q, n, 0.0,
+                        R, n);
+            for (int i = 0; i < n; i++)
+                for (int j = 0; j < n; j++)
+                    it->P[(size_t)(blk * n + j) * n + i] = R[(size_t)i * n + j];
+        }
         free(Q);
         free(R);
-        free(Kinv);
-        return rotor_fail(err, ROTOR_ENOMEM, "newmark", "out of memory");
-    }
-    for (int blk = 0; blk < 3; blk++) {
-        for (size_t i = 0; i < nn; i++)
-            Q[i] = cm[blk] * sys->M[i] + cd[blk] * it->D[i];
-        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, n, n, 1.0, Kinv, n, Q, n, 0.0,
-                    R, n);
-        for (int i = 0; i < n; i++)
-            for (int j = 0; j < n; j++)
-                it->P[(size_t)(blk * n + j) * n + i] = R[(size_t)i * n + j];
-    }
-    free(Q);
-    free(R);
-    dense_matvec(Kinv, n, n, it->f_const, it->kf);
-    if (run->unbalance) {
-        for (int d = 0; d < md->n_disks; d++) {
-            const rotor_disk *k = &md->disks[d];
-            double u = k->m * k->e * run->speed * run->speed, cp = cos(k->phase), sp = sin(k->phase);
-            int a = 4 * (k->node - 1);
-            /* f_x = u cos(th + phi), f_y = u sin(th + phi) (eq. 28) */
-            for (int i = 0; i < n; i++) {
-                double kx = Kinv[i * n + a], ky = Kinv[i * n + a + 1];
-                it->uc[i] += u * (cp * kx + sp * ky);
-                it->us[i] += u * (-sp * kx + cp * ky);
+        dense_matvec(Kinv, n, n, it->f_const, it->kf);
+        if (run->unbalance) {
+            for (int d = 0; d < md->n_disks; d++) {
+                const rotor_disk *k = &md->disks[d];
+                double u = k->m * k->e * run->speed * run->speed, cp = cos(k->phase), sp = sin(k->phase);
+                int a = 4 * (k->node - 1);
+                /* f_x = u cos(th + phi), f_y = u sin(th + phi) (eq. 28) */
+                for (int i = 0; i < n; i++) {
+                    double kx = Kinv[i * n + a], ky = Kinv[i * n + a + 1];
+                    it->uc[i] += u * (cp * kx + sp * ky);
+                    it->us[i] += u * (-sp * kx + cp * ky);
+                }
             }
         }
-    }
-    /* W = Kinv B^T, S = B W */
-    for (int c = 0; c < it->n_ch; c++) {
-        const rotor_channel *ch = &it->ch[c];
-        for (int i = 0; i < n; i++)
-            for (int q = 0; q < 2; q++) {
-                double w = Kinv[i * n + ch->a + q];
-                if (ch->b >= 0)
-                    w -= Kinv[i * n + ch->b + q];
-                it->W[(size_t)(2 * c + q) * n + i] = w;
-            }
+        /* W = Kinv B^T, S = B W */
+        for (int c = 0; c < it->n_ch; c++) {
+            const rotor_channel *ch = &it->ch[c];
+            for (int i = 0; i < n; i++)
+                for (int q = 0; q < 2; q++) {
+                    double w = Kinv[i * n + ch->a + q];
+                    if (ch->b >= 0)
+                        w -= Kinv[i * n + ch->b + q];
+                    it->W[(size_t)(2 * c + q) * n + i] = w;
+                }
+        }
     }
     for (int c = 0; c < it->n_ch; c++) {
         const rotor_channel *ch = &it->ch[c];
@@ -480,9 +685,13 @@ static rotor_status newmark_step(integrator *it, long k, rotor_error *err)
     double c, s;
     forcing_phase(it, k + 1, &c, &s);
     /* x_lin = K_eff^-1 (f + M(a0 x + a2 v + a3 a) + D(a1 x + a4 v + a5 a)) */
-    for (int i = 0; i < n; i++)
-        it->xl[i] = it->kf[i] + c * it->uc[i] + s * it->us[i];
-    axpy_columns(it->P, n, 3 * n, it->xva, 1, it->xl);
+    if (it->banded) {
+        banded_linear(it, c, s);
+    } else {
+        for (int i = 0; i < n; i++)
+            it->xl[i] = it->kf[i] + c * it->uc[i] + s * it->us[i];
+        axpy_columns(it->P, n, 3 * n, it->xva, 1, it->xl);
+    }
     if (m > 0) {
         double t1 = (k + 1) * it->dt;
         double zl[MAX_M], z[MAX_M], g[MAX_M], A[MAX_M * MAX_M];

@@ -408,6 +408,55 @@ static void test_rest_stays_at_rest(void **state)
     rotor_system_free(s);
 }
 
+/* The band solver (large meshes) and the dense explicit inverse solve the
+ * same step: the orbits agree to rounding on the preset and on a
+ * 16-element mesh, with rub and pitch active.  The rubbing orbit amplifies
+ * rounding (1e-9 of the amplitude after 28 revolutions), so the bound is
+ * 1e-7; a wrong band entry would show at order one. */
+static void test_banded_step_equals_dense(void **state)
+{
+    (void)state;
+    for (int split = 1; split <= 4; split *= 4) {
+        rotor_model m, p;
+        rotor_model_paper(&p);
+        m = p;
+        m.n_elements = 4 * split;
+        for (int e = 0; e < 4; e++)
+            for (int q = 0; q < split; q++)
+                m.elements[e * split + q] = (rotor_element){.L = p.elements[e].L / split, .R = 0.025};
+        m.disks[0].node = split + 1;
+        m.disks[1].node = 3 * split + 1;
+        m.bearings[1].node = 4 * split + 1;
+        m.disks[0].rub_on = m.disks[1].rub_on = 1;
+        rotor_system *s = make(&m);
+        rotor_response out[2];
+        int saved = rotor_newmark_banded_min_dof;
+        for (int k = 0; k < 2; k++) {
+            rotor_newmark_banded_min_dof = k == 0 ? 1 << 30 : 0;
+            rotor_run r;
+            rotor_run_defaults(s, 2400, &r);
+            r.maneuver.attitude = ROTOR_ATTITUDE_PITCH;
+            r.maneuver.G = 5;
+            r.solver.transient_revs = 20;
+            r.solver.record_revs = 8;
+            run(s, &r, NULL, &out[k]);
+        }
+        rotor_newmark_banded_min_dof = saved;
+        double worst = 0, amp = 0;
+        for (int i = 0; i < out[0].n_samples; i++) {
+            worst = fmax(worst, fabs(out[0].y[0][i] - out[1].y[0][i]));
+            amp = fmax(amp, fabs(out[0].y[0][i]));
+        }
+        print_message("measured: %d DOF, band vs dense max difference %.2e of the amplitude\n",
+                      s->n, worst / amp);
+        if (worst > 1e-7 * amp)
+            fail_msg("%d DOF: band and dense differ by %.3g m", s->n, worst);
+        rotor_response_free(&out[0]);
+        rotor_response_free(&out[1]);
+        rotor_system_free(s);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -419,6 +468,7 @@ int main(void)
         cmocka_unit_test(test_maneuver_static_offsets),
         cmocka_unit_test(test_zero_G_equals_no_attitude),
         cmocka_unit_test(test_rest_stays_at_rest),
+        cmocka_unit_test(test_banded_step_equals_dense),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
