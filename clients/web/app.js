@@ -215,42 +215,62 @@ function upsertJob(job) {
   }
 }
 
+const rows = new Map();     // id -> its <tr>, updated in place (buttons stay clickable)
+
 function renderJobs() {
   const body = document.querySelector('#jobs tbody');
   const list = [...jobs.values()].sort((a, b) => (b.created || '').localeCompare(a.created || ''));
-  body.replaceChildren(...list.map(jobRow));
+  list.forEach((job, i) => {
+    let tr = rows.get(job.id);
+    if (!tr) {
+      tr = jobRow(job);
+      rows.set(job.id, tr);
+    }
+    updateRow(tr, job);
+    if (body.children[i] !== tr) body.insertBefore(tr, body.children[i] || null);
+  });
   document.getElementById('jobs-empty').hidden = list.length > 0;
 }
 
+/* A new row: id, analysis, status badge, progress bar, created, actions. */
 function jobRow(job) {
   const tr = document.createElement('tr');
   tr.dataset.id = job.id;
-  tr.dataset.status = job.status;
-  if (job.id === shownJob) tr.className = 'selected';
-  const cell = (content, cls) => {
+  const cell = cls => {
     const td = document.createElement('td');
     if (cls) td.className = cls;
-    if (content instanceof Node) td.append(content); else td.textContent = content;
     tr.append(td);
     return td;
   };
-  cell(short(job.id), 'id').title = job.id;
-  cell(job.analysis || '');
-  const badge = document.createElement('span');
-  badge.className = 'status ' + job.status;
-  badge.textContent = job.status;
-  if (job.error) badge.title = job.error.detail || job.error.title || '';
-  cell(badge);
+  const id = cell('id');
+  id.textContent = short(job.id);
+  id.title = job.id;
+  cell().textContent = job.analysis || '';
+  cell().append(document.createElement('span'));
   const bar = document.createElement('progress');
   bar.max = 100;
+  cell().append(bar);
+  cell().textContent = job.created ? new Date(job.created).toLocaleTimeString() : '';
+  cell('actions');
+  return tr;
+}
+
+/* Brings a row up to date; the buttons change only with the status. */
+function updateRow(tr, job) {
+  tr.classList.toggle('selected', job.id === shownJob);
+  const badge = tr.querySelector('span');
+  badge.className = 'status ' + job.status;
+  badge.textContent = job.status;
+  badge.title = job.error ? job.error.detail || job.error.title || '' : '';
+  const bar = tr.querySelector('progress');
   bar.value = job.progress || 0;
   bar.title = (job.progress || 0) + ' %';
-  cell(bar);
-  cell(job.created ? new Date(job.created).toLocaleTimeString() : '');
-  const actions = cell('');
+  if (tr.dataset.status === job.status) return;
+  tr.dataset.status = job.status;
+  const actions = tr.querySelector('td.actions');
+  actions.replaceChildren();
   if (job.status === 'successful') actions.append(button('plot', () => showResult(job.id)));
   if (!FINAL.includes(job.status)) actions.append(button('cancel', () => cancelJob(job.id)));
-  return tr;
 }
 
 function button(label, onClick) {

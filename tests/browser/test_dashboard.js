@@ -10,7 +10,9 @@
  *   4. the paper's pitching case submitted from the form becomes successful,
  *      followed over SSE (/events read through fetch, with the token);
  *   5. the orbit and spectrum charts are drawn with data and labelled axes;
- * and saves a screenshot.  Prints one line per check and "N passed, N failed".
+ *   6. a bifurcation (points by regime) and a Campbell diagram are drawn;
+ *   7. a running job is cancelled from the job list;
+ * and saves a screenshot of the paper case's plots.  Prints one line per check and "N passed, N failed".
  */
 'use strict';
 
@@ -121,11 +123,43 @@ async function main() {
       spectrum && spectrum.points > 100 && spectrum.paths === 2 &&
       spectrum.labels.some(l => /^order \(multiples of f = 381\.97 Hz\)$/.test(l)) &&
       spectrum.labels.includes('amplitude (µm)'), JSON.stringify(spectrum && spectrum.labels.slice(-6)));
-    check('no script errors', pageErrors.length === 0, pageErrors.join('; '));
 
     fs.mkdirSync(path.dirname(shot), { recursive: true });
     await page.screenshot({ path: shot, fullPage: true });
     console.log(`submit -> successful -> plotted in ${seconds.toFixed(2)} s; screenshot ${shot}`);
+
+    // A bifurcation (fast solver settings) and a Campbell diagram.
+    await page.selectOption('select[name=analysis]', 'bifurcation');
+    check('a sweep greys out the swept field', await page.isDisabled('input[name=speed]'));
+    await page.click('details[data-for] > summary');
+    await page.fill('input[name="solver.transient_revs"]', '20');
+    await page.fill('input[name="solver.record_revs"]', '16');
+    await page.fill('input[name="solver.steps_per_rev"]', '64');
+    await page.click('#submit');
+    const bif = await page.waitForSelector('#plots svg[data-kind=bifurcation]', { timeout: 30000 });
+    const bifPoints = Number(await bif.getAttribute('data-points'));
+    const bifSeries = await bif.$$eval('g.series', gs => gs.map(g => g.getAttribute('fill')));
+    check('the bifurcation chart has its Poincaré points, one colour per regime',
+      bifPoints === 26 * 16 && bifSeries.length >= 1 && new Set(bifSeries).size === bifSeries.length,
+      `${bifPoints} points, colours ${bifSeries}`);
+    await page.selectOption('select[name=analysis]', 'campbell');
+    await page.click('#submit');
+    const camp = await page.waitForSelector('#plots svg[data-kind=campbell]', { timeout: 30000 });
+    const campText = await camp.$$eval('text', ts => ts.map(t => t.textContent));
+    check('the Campbell chart has the modes, the 1x line and the critical speeds',
+      Number(await camp.getAttribute('data-series')) === 13 && campText.includes('1x (f = Ω)') &&
+      ['579', '1715', '2915'].every(c => campText.includes(c)), campText.slice(-8).join('|'));
+
+    // Cancel a long sweep from the job list.
+    await page.selectOption('select[name=analysis]', 'bifurcation');
+    await page.fill('input[name="sweep.step"]', '2');
+    await page.fill('input[name="solver.transient_revs"]', '300');
+    await page.click('#submit');
+    await page.click('#jobs tr:first-child button:text("cancel")', { timeout: 10000 });
+    check('a running job is cancelled from the job list',
+      !!await page.waitForSelector('#jobs tr:first-child[data-status=dismissed]', { timeout: 10000 }));
+    check('no script errors', pageErrors.length === 0, pageErrors.join('; '));
+
   } finally {
     await context.close();
     proc.kill('SIGTERM');
