@@ -12,23 +12,35 @@
 int bearing_force(const rotor_bearing *b, double dx, double dy, double cos_c, double sin_c,
                   double F[2], double J[4])
 {
-    double step = 2 * M_PI / b->Nb;
-    return bearing_force_rot(b, dx, dy, cos_c, sin_c, cos(step), sin(step), F, J);
+    double cj[64], sj[64];
+    bearing_ball_table(b, cj, sj);
+    return bearing_force_table(b, dx, dy, cos_c, sin_c, cj, sj, F, J);
 }
 
-int bearing_force_rot(const rotor_bearing *b, double dx, double dy, double cos_c, double sin_c,
-                      double cos_step, double sin_step, double F[2], double J[4])
+void bearing_ball_table(const rotor_bearing *b, double *cj, double *sj)
 {
-    double cs = cos_step, sn = sin_step;
-    double c = cos_c, s = sin_c;
+    for (int j = 0; j < b->Nb; j++) {
+        cj[j] = cos(2 * M_PI * j / b->Nb);
+        sj[j] = sin(2 * M_PI * j / b->Nb);
+    }
+}
+
+/* The balls' angles theta_c + 2 pi j / Nb come from the cage angle and the
+ * table by the addition theorem (no libm call, no recurrence error). */
+int bearing_force_table(const rotor_bearing *b, double dx, double dy, double cos_c, double sin_c,
+                        const double *restrict cj, const double *restrict sj, double F[2],
+                        double J[4])
+{
     double fx = 0, fy = 0, jxx = 0, jxy = 0, jyy = 0;
+    double K = b->Kb, d0 = b->delta0;
     int contacts = 0;
     for (int j = 0; j < b->Nb; j++) {
-        double d = dx * c + dy * s - b->delta0;
+        double c = cos_c * cj[j] - sin_c * sj[j], s = sin_c * cj[j] + cos_c * sj[j];
+        double d = dx * c + dy * s - d0;
         if (d > 0) {
             double root = sqrt(d);
-            double f = b->Kb * d * root;          /* K_b d^(3/2) */
-            double k = 1.5 * b->Kb * root;        /* df/dd */
+            double f = K * d * root;      /* K_b d^(3/2) */
+            double k = 1.5 * K * root;    /* df/dd */
             fx += f * c;
             fy += f * s;
             jxx += k * c * c;
@@ -36,9 +48,6 @@ int bearing_force_rot(const rotor_bearing *b, double dx, double dy, double cos_c
             jyy += k * s * s;
             contacts++;
         }
-        double cn = c * cs - s * sn;
-        s = s * cs + c * sn;
-        c = cn;
     }
     F[0] = fx;
     F[1] = fy;

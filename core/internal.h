@@ -26,10 +26,12 @@ void beam_gyroscopic(double rho, double R, double r, double l, double G[64]);
  * balls in contact. */
 int bearing_force(const rotor_bearing *b, double dx, double dy, double cos_c, double sin_c,
                   double F[2], double J[4]);
-/* The same with cos, sin of the ball spacing 2 pi / Nb given (the
- * integrator computes them once per run). */
-int bearing_force_rot(const rotor_bearing *b, double dx, double dy, double cos_c, double sin_c,
-                      double cos_step, double sin_step, double F[2], double J[4]);
+/* The same with the balls' offset angles tabulated (cos, sin of
+ * 2 pi j / Nb, from bearing_ball_table; the integrator makes the table once
+ * per run).  J may be NULL. */
+void bearing_ball_table(const rotor_bearing *b, double *cj, double *sj);
+int bearing_force_table(const rotor_bearing *b, double dx, double dy, double cos_c, double sin_c,
+                        const double *cj, const double *sj, double F[2], double J[4]);
 
 /* Rub at a disk (MODEL.md s5): force f on the disk for its displacement
  * (ex, ey) from the stator centre, tangent df/de; normal force to *Fn.

@@ -20,6 +20,16 @@
 
 #define MAX_CH (ROTOR_MAX_BEARINGS + ROTOR_MAX_DISKS)
 
+/* The step's small dense kernels get an AVX2 clone picked at load time
+ * where the CPU has it (GCC function multi-versioning).  Under -std=c11
+ * GCC contracts no a*b+c into an FMA, so every clone rounds exactly like
+ * the baseline one and results do not depend on the CPU. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define STEP_KERNEL __attribute__((target_clones("avx2", "default")))
+#else
+#define STEP_KERNEL
+#endif
+
 /* From this many DOF on the step uses the band solver (bench/step_cost
  * measures the crossover); tests lower it to compare the two paths. */
 int rotor_newmark_banded_min_dof = 64;
@@ -32,7 +42,7 @@ typedef struct integrator {
     double omega_c[MAX_CH];   /* cage speed of bearing channels */
     double cage0[MAX_CH];     /* cage angle at t = 0 */
     double ccos[MAX_CH], csin[MAX_CH];   /* cage angle of the current step */
-    double bcos[MAX_CH], bsin[MAX_CH];   /* ball spacing 2 pi / Nb */
+    double bcos[MAX_CH][64], bsin[MAX_CH][64];   /* ball offset angles */
     double speed, dt;
     double a0, a1, a2, a3, a4, a5, dtg0, dtg1;   /* Newmark coefficients */
     double *P;       /* K_eff^-1 [a0 M + a1 D | a2 M + a4 D | a3 M + a5 D], n x 3n,
@@ -104,28 +114,28 @@ static void channel_phase(integrator *it, double t)
         }
 }
 
-/* Evaluates the channel forces and tangents at z (cage angles of the step
- * set by channel_phase). */
-static void channel_forces(integrator *it, const double *z, double *fn_out)
+/* Evaluates the channel forces at z, and their tangents when tangents is
+ * set (cage angles of the step set by channel_phase). */
+static void channel_forces(integrator *it, const double *z, int tangents)
 {
     const rotor_model *md = &it->sys->model;
     for (int c = 0; c < it->n_ch; c++) {
         const rotor_channel *ch = &it->ch[c];
-        double *F = it->F + 2 * c, *J = it->J + 4 * c;
+        double *F = it->F + 2 * c, *J = tangents ? it->J + 4 * c : NULL;
         if (ch->kind == CHANNEL_BEARING) {
-            bearing_force_rot(&md->bearings[ch->index], z[2 * c], z[2 * c + 1], it->ccos[c],
-                              it->csin[c], it->bcos[c], it->bsin[c], F, J);
+            bearing_force_table(&md->bearings[ch->index], z[2 * c], z[2 * c + 1], it->ccos[c],
+                                it->csin[c], it->bcos[c], it->bsin[c], F, J);
         } else {
             const rotor_disk *d = &md->disks[ch->index];
-            double f[2], Jr[4], Fn;
-            rub_force(d->rub_delta, d->rub_k_o, d->rub_mu, z[2 * c], z[2 * c + 1], f, Jr, &Fn);
+            double f[2], Jr[4];
+            rub_force(d->rub_delta, d->rub_k_o, d->rub_mu, z[2 * c], z[2 * c + 1], f,
+                      J ? Jr : NULL, NULL);
             /* internal force on the left-hand side is minus the rub force */
             F[0] = -f[0];
             F[1] = -f[1];
-            for (int q = 0; q < 4; q++)
-                J[q] = -Jr[q];
-            if (fn_out)
-                fn_out[ch->index] = Fn;
+            if (J)
+                for (int q = 0; q < 4; q++)
+                    J[q] = -Jr[q];
         }
     }
 }
@@ -152,6 +162,7 @@ static void channel_z(const integrator *it, const double *x, double *z)
 static inline __attribute__((always_inline)) int lu_m(double *restrict A, int *restrict piv,
                                                       const int m)
 {
+#pragma GCC unroll 8
     for (int k = 0; k < m; k++) {
         int p = k;
         double best = fabs(A[k * m + k]);
@@ -175,8 +186,10 @@ static inline __attribute__((always_inline)) int lu_m(double *restrict A, int *r
         /* whole rows: the multipliers are kept left of the diagonal, the
          * rest of the row gets exactly the operations of the textbook
          * loop, and a loop of constant length m vectorises */
+#pragma GCC unroll 8
         for (int i = k + 1; i < m; i++) {
             double f = A[i * m + k] * inv;
+#pragma GCC unroll 8
             for (int j = 0; j < m; j++)
                 A[i * m + j] -= f * A[k * m + j];
             A[i * m + k] = f;
@@ -190,24 +203,28 @@ static inline __attribute__((always_inline)) void lu_solve_m(const double *restr
                                                              const int *restrict piv,
                                                              double *restrict r, const int m)
 {
+#pragma GCC unroll 8
     for (int k = 0; k < m; k++) {
         if (piv[k] != k) {
             double t = r[k];
             r[k] = r[piv[k]];
             r[piv[k]] = t;
         }
+#pragma GCC unroll 8
         for (int i = k + 1; i < m; i++)
             r[i] -= A[i * m + k] * r[k];
     }
+#pragma GCC unroll 8
     for (int k = m - 1; k >= 0; k--) {
         double acc = r[k];
+#pragma GCC unroll 8
         for (int j = k + 1; j < m; j++)
             acc -= A[k * m + j] * r[j];
         r[k] = acc / A[k * m + k];
     }
 }
 
-static int lu_factor(double *A, int *piv, int m)
+STEP_KERNEL static int lu_factor(double *A, int *piv, int m)
 {
     switch (m) {
     case 4: return lu_m(A, piv, 4);
@@ -216,7 +233,7 @@ static int lu_factor(double *A, int *piv, int m)
     }
 }
 
-static void lu_solve(const double *A, const int *piv, double *r, int m)
+STEP_KERNEL static void lu_solve(const double *A, const int *piv, double *r, int m)
 {
     switch (m) {
     case 4: lu_solve_m(A, piv, r, 4); break;
@@ -471,8 +488,7 @@ static rotor_status integrator_init(integrator *it, const rotor_system *sys, con
         double kappa = br->r_i / (br->R_o + br->r_i);   /* eq. (8) */
         it->omega_c[it->n_ch] = run->speed * kappa;
         it->cage0[it->n_ch] = kappa * cage_phase;
-        it->bcos[it->n_ch] = cos(2 * M_PI / br->Nb);
-        it->bsin[it->n_ch] = sin(2 * M_PI / br->Nb);
+        bearing_ball_table(br, it->bcos[it->n_ch], it->bsin[it->n_ch]);
         it->n_ch++;
     }
     for (int d = 0; d < md->n_disks; d++) {
@@ -593,13 +609,8 @@ static rotor_status integrator_init(integrator *it, const rotor_system *sys, con
  * rows x cols matrix A.  Each y[i] adds its terms in the order j = 0, 1,
  * ..., exactly as a row-by-row dot product would, so the result is the
  * same to the bit; but the loop over i has no dependency chain and
- * vectorises.  On GCC an AVX2 clone is picked at load time where the CPU
- * has it (no FMA contraction under -std=c11, so the clones agree
- * bitwise). */
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-__attribute__((target_clones("avx2", "default")))
-#endif
-static void axpy_columns(const double *restrict A, int rows, int cols, const double *restrict x,
+ * vectorises. */
+STEP_KERNEL static void axpy_columns(const double *restrict A, int rows, int cols, const double *restrict x,
                          double sign, double *restrict y)
 {
     int j = 0;
@@ -659,7 +670,7 @@ static rotor_status initial_acceleration(integrator *it, const rotor_run *run, r
     double z[MAX_M];
     channel_z(it, x, z);
     channel_phase(it, 0);
-    channel_forces(it, z, NULL);
+    channel_forces(it, z, 1);
     for (int c = 0; c < it->n_ch; c++) {
         const rotor_channel *ch = &it->ch[c];
         for (int q = 0; q < 2; q++) {
@@ -723,7 +734,10 @@ static rotor_status newmark_step(integrator *it, long k, rotor_error *err)
         int conv = 0, iter = 0, factored = 0, piv[MAX_M];
         double dmax = 0;
         while (iter < it->max_iter) {
-            channel_forces(it, z, NULL);
+            /* the confirming evaluation needs the forces only: the tangents
+             * of the factored step serve the final linear update, whose
+             * error is O(|dz_prev| |dz|), below rounding */
+            channel_forces(it, z, !factored);
             for (int i = 0; i < m; i++) {
                 double acc = z[i] - zl[i];
                 const double *Si = it->S + i * m;
@@ -741,10 +755,12 @@ static rotor_status newmark_step(integrator *it, long k, rotor_error *err)
                     double d = fabs(gc[i]);
                     dmax = d > dmax ? d : dmax;
                 }
-                if (dmax <= lim)
+                if (dmax <= lim) {
                     memcpy(g, gc, sizeof(double) * (size_t)m);
-                else
+                } else {
                     chord = 0;
+                    channel_forces(it, z, 1);   /* the tangents for a full step */
+                }
             }
             if (!chord) {
                 /* A = I + S J, J block-diagonal 2x2 per channel */
@@ -971,7 +987,7 @@ rotor_status rotor_response_run(const rotor_system *sys, const rotor_run *run,
         double z[MAX_M];
         channel_z(&it, it.xva, z);
         channel_phase(&it, 0);
-        channel_forces(&it, z, NULL);
+        channel_forces(&it, z, 1);
     }
     for (long k = 0; k <= total - 1; k++) {
         long idx = k;   /* state index held in xva */
