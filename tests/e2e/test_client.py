@@ -71,6 +71,8 @@ def test_submit_wait_result():
     again = c.submit(PAPER)
     check(again.get("cached") is True and again["status"] == "successful", again)
     check(c.status(job["id"])["status"] == "successful")
+    plain = c.submit(dict(PAPER, G=3))
+    check(c.wait(plain["id"], poll=0, timeout=30)["status"] == "successful")
     ids = [j["id"] for j in c.list(limit=50)["jobs"]]
     check(job["id"] in ids, ids)
 
@@ -101,6 +103,20 @@ def test_problem_exceptions():
     dead = rotorclient.Client("http://127.0.0.1:1", token=TOKEN)
     e = raises(rotorclient.ConnectionFailed, dead.list)
     check(isinstance(e, ConnectionError) and e.status == 0)
+
+
+def test_queue_full():
+    """A daemon with room for one job: the second is QueueFull with the
+    daemon's Retry-After."""
+    d = Daemon(ROTORD, token=TOKEN, args=["--workers", "1", "--queue-max", "1"]).start()
+    try:
+        c = rotorclient.Client("http://127.0.0.1:%d" % d.port, token=TOKEN)
+        first = c.submit(LONG)
+        e = raises(rotorclient.QueueFull, lambda: c.submit(dict(LONG, G=1)))
+        check(e.status in (429, 503) and e.retry_after >= 1, (e.status, e.retry_after))
+        c.cancel(first["id"])
+    finally:
+        d.close()
 
 
 def test_events_validate_preset():
@@ -294,7 +310,7 @@ def main():
         return run([], skip_reason="%s not built" % ROTORD)
     D = Daemon(ROTORD, token=TOKEN, args=["--workers", "2"]).start()
     try:
-        return run([test_submit_wait_result, test_problem_exceptions,
+        return run([test_submit_wait_result, test_problem_exceptions, test_queue_full,
                     test_events_validate_preset, test_cli_commands, test_grid_expansion,
                     test_batch_jsonl_rerun_and_progress,
                     test_batch_survives_restart, test_plot])

@@ -185,7 +185,8 @@ class Client:
                 down_since = down_since or now
                 if retry_for is not None and now - down_since >= retry_for:
                     raise
-                time.sleep(backoff.delay(getattr(e, "retry_after", 0.0)))
+                delay = backoff.delay(getattr(e, "retry_after", 0.0))
+                time.sleep(delay if left is None else min(delay, left))
                 continue
             backoff.reset()
             down_since = None
@@ -196,7 +197,8 @@ class Client:
             if job.get("status") in FINAL:
                 return job
             if w == 0:
-                time.sleep(min(pause or 1.0, left) if left is not None else (pause or 1.0))
+                pause = pause or 1.0
+                time.sleep(pause if left is None else min(pause, left))
 
     def result(self, job_id):
         """GET /v1/jobs/{id}/result: the result document.  Raises Conflict
