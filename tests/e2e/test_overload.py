@@ -155,6 +155,9 @@ def test_drain_answers_503_with_retry_after():
         check(s == 202, (s, doc))
         d.wait_status(doc["id"], ("running",))
         d.signal(signal.SIGTERM)
+        t0 = time.time()   # the signal is handled asynchronously: wait for it
+        while time.time() - t0 < 10 and d.http("GET", "/readyz", timeout=5)[0] != 503:
+            time.sleep(0.02)
         seen = collections.Counter()
         t0 = time.time()
         while time.time() - t0 < 5 and d.proc.poll() is None:
