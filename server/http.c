@@ -3,6 +3,7 @@
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -12,6 +13,19 @@
 
 #include "server/log.h"
 #include "server/metrics.h"
+
+int srv_app_draining(srv_app *app)
+{
+    if (app->draining)
+        return 1;
+    /* A stop signal sent but not yet handled counts too: our threads block
+     * it (main.c), so it shows here while pending. */
+    sigset_t pending;
+    if (sigpending(&pending) == 0 &&
+        (sigismember(&pending, SIGTERM) == 1 || sigismember(&pending, SIGINT) == 1))
+        return 1;
+    return 0;
+}
 
 static const srv_route routes[] = {
     {"/v1/jobs", "/v1/jobs", 1, srv_route_jobs_list, srv_route_jobs_post, NULL},

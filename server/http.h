@@ -96,6 +96,9 @@ enum MHD_Result srv_reply_busy(srv_req *r, unsigned status, int retry_after_s,
 const char *srv_header(srv_req *r, const char *name);
 const char *srv_query(srv_req *r, const char *name);
 
+/* 1 once a stop signal arrived (or is pending): no new jobs, not ready. */
+int srv_app_draining(srv_app *app);
+
 /* Route handlers (routes_*.c). */
 enum MHD_Result srv_route_jobs_post(srv_req *r);
 enum MHD_Result srv_route_jobs_list(srv_req *r);

@@ -8,8 +8,8 @@
  * store closes; exit 0.  A second signal exits at once: SQLite's WAL keeps
  * the database consistent, and result files only ever appear by rename.
  *
- * The signal handler only writes to a pipe; a thread turns that into the
- * drain, so no other code runs in signal context.
+ * The signal handler sets the draining flag and writes to a pipe; a thread
+ * turns that into the drain, so no other code runs in signal context.
  */
 #include <errno.h>
 #include <libgen.h>
@@ -44,8 +44,15 @@ static pthread_mutex_t stop_lock = PTHREAD_MUTEX_INITIALIZER;
 static pthread_cond_t stop_cond = PTHREAD_COND_INITIALIZER;
 static int stop_requested;
 
+/* The app's draining flag: set in the handler itself (a lock-free atomic
+ * store is async-signal safe) so that a POST right after the signal is
+ * already refused. */
+static _Atomic int *draining_flag;
+
 static void on_signal(int sig)
 {
+    if (draining_flag != NULL)
+        *draining_flag = 1;
     if (signals_seen++ > 0) {
         static const char msg[] = "rotord: second signal, exiting now\n";
         ssize_t w = write(STDERR_FILENO, msg, sizeof msg - 1);
@@ -59,8 +66,10 @@ static void on_signal(int sig)
 
 static void *signal_main(void *arg)
 {
-    (void)arg;
+    sigset_t *stop_signals = arg;
     unsigned char sig;
+    /* The one thread of ours that takes the stop signals (see main). */
+    pthread_sigmask(SIG_UNBLOCK, stop_signals, NULL);
     for (;;) {
         ssize_t n = read(signal_pipe[0], &sig, 1);
         if (n == 1)
@@ -185,6 +194,7 @@ int main(int argc, char **argv)
         srv_log(SRV_LOG_ERROR, "cannot create the signal pipe");
         return 1;
     }
+    draining_flag = &app.draining;
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
@@ -193,7 +203,18 @@ int main(int argc, char **argv)
     sigaction(SIGTERM, &sa, NULL);
     sigaction(SIGINT, &sa, NULL);
     signal(SIGPIPE, SIG_IGN);
-    if (pthread_create(&sig_thread, NULL, signal_main, NULL) != 0) {
+    /* Every thread of ours but the signal thread blocks the stop signals:
+     * a signal sent and not yet handled then shows in sigpending(2), which
+     * the HTTP handlers check (srv_app_draining), so a POST right after
+     * the signal is refused however late the kernel runs the handler.
+     * Threads started by libraries before main keep them unblocked: the
+     * handler covers those. */
+    static sigset_t stop_signals;
+    sigemptyset(&stop_signals);
+    sigaddset(&stop_signals, SIGTERM);
+    sigaddset(&stop_signals, SIGINT);
+    pthread_sigmask(SIG_BLOCK, &stop_signals, NULL);
+    if (pthread_create(&sig_thread, NULL, signal_main, &stop_signals) != 0) {
         srv_log(SRV_LOG_ERROR, "cannot start the signal thread");
         return 1;
     }

@@ -90,7 +90,7 @@ enum MHD_Result srv_route_jobs_post(srv_req *r)
     char *problem = NULL;
     char id[SRV_ID_LEN + 1], other_hash[65];
     enum MHD_Result ret;
-    if (app->draining)
+    if (srv_app_draining(app))
         return srv_reply_busy(r, 503, RETRY_AFTER_BUSY_S, "the daemon is shutting down");
     const char *idem = srv_header(r, "Idempotency-Key");
     if (idem != NULL && !idem_key_ok(idem))

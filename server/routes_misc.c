@@ -43,7 +43,7 @@ enum MHD_Result srv_route_healthz(srv_req *r)
 
 enum MHD_Result srv_route_readyz(srv_req *r)
 {
-    if (r->app->draining)
+    if (srv_app_draining(r->app))
         return srv_reply_problem(r, 503, "draining: the daemon is shutting down");
     if (r->app->st == NULL || !r->app->workers_up)
         return srv_reply_problem(r, 503, "not ready: store or workers not up");
