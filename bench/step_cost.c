@@ -12,7 +12,9 @@
  * minimum is the least disturbed by other load).  Prints a readable table
  * and one JSON line.  Usage: step_cost [revs] [reps]
  */
-#include "core/rotor.h"
+#include "core/internal.h"
+
+#include <cblas.h>
 
 #include <math.h>
 #include <stdio.h>
@@ -71,6 +73,37 @@ static int measure(const rotor_model *m, int rub, int pitch, int linear, int rev
     }
     rotor_system_free(s);
     return 0;
+}
+
+/* The step's dominant kernel, y += A [x v a] for the 24 x 72 step matrix:
+ * OpenBLAS dgemv (one thread) against core/newmark.c's column loop.
+ * Returns ns per product. */
+static void kernel_choice(double *ns_blas, double *ns_loop)
+{
+    enum { R = 24, C = 72, REPS = 200000 };
+    static double A[R * C], x[C], y[R];
+    for (int i = 0; i < R * C; i++)
+        A[i] = 1e-3 * (i % 97) - 0.05;
+    for (int j = 0; j < C; j++)
+        x[j] = 1e-6 * j;
+    *ns_blas = *ns_loop = INFINITY;
+    for (int t = 0; t < 5; t++) {
+        double t0 = now();
+        for (int k = 0; k < REPS; k++) {
+            /* A is stored by columns: y = A x is a column-major dgemv */
+            cblas_dgemv(CblasColMajor, CblasNoTrans, R, C, 1.0, A, R, x, 1, 1.0, y, 1);
+            x[k % C] += y[k % R] * 1e-30;
+        }
+        double b = 1e9 * (now() - t0) / REPS;
+        t0 = now();
+        for (int k = 0; k < REPS; k++) {
+            dense_axpy_columns(A, R, C, x, 1.0, y);
+            x[k % C] += y[k % R] * 1e-30;
+        }
+        double l = 1e9 * (now() - t0) / REPS;
+        *ns_blas = b < *ns_blas ? b : *ns_blas;
+        *ns_loop = l < *ns_loop ? l : *ns_loop;
+    }
 }
 
 int main(int argc, char **argv)
@@ -132,13 +165,18 @@ int main(int argc, char **argv)
     }
     double slope = (3 * sxy - sx * sy) / (3 * sxx - sx * sx);
     printf("  fitted exponent (16..64 elements): %.2f\n", slope);
+    double ns_blas, ns_loop;
+    kernel_choice(&ns_blas, &ns_loop);
+    printf("kernel: 24 x 72 step matrix-vector product, OpenBLAS dgemv %.0f ns, column loop %.0f ns\n",
+           ns_blas, ns_loop);
     printf("{\"bench\":\"step_cost\",\"revs\":%d,\"reps\":%d,\"1a_ns\":%.1f,\"1a_newton\":%.4f,"
            "\"1a_floor_ns\":%.1f,\"1a_ratio\":%.3f,\"1b_ns\":%.1f,\"1b_newton\":%.4f,"
            "\"1b_floor_ns\":%.1f,\"1b_ratio\":%.3f,\"growth_dof\":[%.0f,%.0f,%.0f,%.0f,%.0f],"
-           "\"growth_ns\":[%.1f,%.1f,%.1f,%.1f,%.1f],\"growth_exponent\":%.3f}\n",
+           "\"growth_ns\":[%.1f,%.1f,%.1f,%.1f,%.1f],\"growth_exponent\":%.3f,"
+           "\"dgemv_ns\":%.1f,\"loop_ns\":%.1f}\n",
            revs, reps, a.ns_per_step, a.newton_per_step, fa.ns_per_step,
            a.ns_per_step / fa.ns_per_step, b.ns_per_step, b.newton_per_step, fb.ns_per_step,
            b.ns_per_step / fb.ns_per_step, dof[0], dof[1], dof[2], dof[3], dof[4], ns[0], ns[1],
-           ns[2], ns[3], ns[4], slope);
+           ns[2], ns[3], ns[4], slope, ns_blas, ns_loop);
     return 0;
 }

@@ -107,5 +107,9 @@ double *dense_alloc(int rows, int cols);   /* zeroed; free() */
 /* Inverts the n x n matrix A in place (LU).  Returns 0 or the LAPACK info. */
 int dense_invert(double *A, int n);
 void dense_matvec(const double *A, int rows, int cols, const double *x, double *y);
+/* y += sign A x for the column-stored rows x cols matrix A, each y[i]
+ * summed in column order (the step's kernel; core/newmark.c). */
+void dense_axpy_columns(const double *A, int rows, int cols, const double *x, double sign,
+                        double *y);
 
 #endif

@@ -46,7 +46,7 @@ typedef struct integrator {
     double speed, dt;
     double a0, a1, a2, a3, a4, a5, dtg0, dtg1;   /* Newmark coefficients */
     double *P;       /* K_eff^-1 [a0 M + a1 D | a2 M + a4 D | a3 M + a5 D], n x 3n,
-                        stored by columns (see axpy_columns) */
+                        stored by columns (see dense_axpy_columns) */
     double *W;       /* K_eff^-1 B^T, n x m, stored by columns */
     double S[MAX_M * MAX_M];
     double *kf;      /* K_eff^-1 f_const */
@@ -610,7 +610,8 @@ static rotor_status integrator_init(integrator *it, const rotor_system *sys, con
  * ..., exactly as a row-by-row dot product would, so the result is the
  * same to the bit; but the loop over i has no dependency chain and
  * vectorises. */
-STEP_KERNEL static void axpy_columns(const double *restrict A, int rows, int cols, const double *restrict x,
+STEP_KERNEL void dense_axpy_columns(const double *restrict A, int rows, int cols,
+                                    const double *restrict x,
                          double sign, double *restrict y)
 {
     int j = 0;
@@ -701,7 +702,7 @@ static rotor_status newmark_step(integrator *it, long k, rotor_error *err)
     } else {
         for (int i = 0; i < n; i++)
             it->xl[i] = it->kf[i] + c * it->uc[i] + s * it->us[i];
-        axpy_columns(it->P, n, 3 * n, it->xva, 1, it->xl);
+        dense_axpy_columns(it->P, n, 3 * n, it->xva, 1, it->xl);
     }
     if (m > 0) {
         double t1 = (k + 1) * it->dt;
@@ -814,7 +815,7 @@ static rotor_status newmark_step(integrator *it, long k, rotor_error *err)
                               "Newton did not converge in %d iterations at t = %.6g s (speed %g rad/s): last correction %.3g m, tolerance %.3g m",
                               it->max_iter, t1, it->speed, dmax, lim);
         }
-        axpy_columns(it->W, n, m, it->F, -1, it->xl);
+        dense_axpy_columns(it->W, n, m, it->F, -1, it->xl);
     }
     /* a_new = a0 (x_new - x) - a2 v - a3 a;  v_new = v + dt((1-g) a + g a_new) */
     for (int i = 0; i < n; i++) {
