@@ -611,8 +611,7 @@ static rotor_status integrator_init(integrator *it, const rotor_system *sys, con
  * same to the bit; but the loop over i has no dependency chain and
  * vectorises. */
 STEP_KERNEL void dense_axpy_columns(const double *restrict A, int rows, int cols,
-                                    const double *restrict x,
-                         double sign, double *restrict y)
+                                    const double *restrict x, double sign, double *restrict y)
 {
     int j = 0;
     /* four columns per pass: y is loaded and stored once per four terms,
