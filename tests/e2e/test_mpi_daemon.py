@@ -30,6 +30,14 @@ LONG = dict(PAPER, analysis="bifurcation",                                      
             sweep={"param": "speed", "from": 500, "to": 3000, "step": 10})
 ENV = {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
        "OMPI_MCA_btl_vader_single_copy_mechanism": "none"}
+# Sanitizer builds (make asan): the child rotor-sweep inherits the daemon's
+# environment; suppress only Open MPI's own leaks (as test_mpi.py does).
+SUPP = os.path.join(tempfile.gettempdir(), "rotor-lsan-mpi-%d.supp" % os.getpid())
+ENV["ASAN_OPTIONS"] = ":".join(x for x in (os.environ.get("ASAN_OPTIONS"),
+                                           "fast_unwind_on_malloc=0") if x)
+ENV["LSAN_OPTIONS"] = ":".join(x for x in (os.environ.get("LSAN_OPTIONS"),
+                                           "suppressions=" + SUPP, "print_suppressions=0")
+                               if x)
 WALL = re.compile(rb'"wall_s":[^,}]*')
 D = None
 
@@ -111,6 +119,10 @@ def main():
     missing = [p for p in (ROTORD, ROTOR, SWEEP) if not os.access(p, os.X_OK)]
     if not MPIRUN or missing:
         return run([], "mpirun not found" if not MPIRUN else "not built: " + " ".join(missing))
+    with open(SUPP, "w") as f:
+        f.write("".join("leak:%s\n" % lib for lib in (
+            "libmpi.so", "libopen-pal.so", "libopen-rte.so", "libhwloc.so", "libevent",
+            "libpmix.so", "libudev.so")))
     D = Daemon(ROTORD, args=["--workers", "2", "--mpi-launcher", LAUNCHER,
                              "--mpi-threshold", str(THRESHOLD)], env=ENV).start()
     try:
@@ -119,6 +131,7 @@ def main():
                     test_progress_flows_back_and_cancel_kills_the_child])
     finally:
         D.close()
+        os.unlink(SUPP)
 
 
 if __name__ == "__main__":
