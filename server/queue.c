@@ -463,7 +463,7 @@ void queue_drain(queue *q, int grace_ms, void (*requeue)(void *, const char *), 
         if (j->status == SRV_JOB_RUNNING)
             memcpy(ids[k++], j->id, sizeof ids[0]);
     pthread_mutex_unlock(&q->lock);
-    for (int i = 0; i < k; i++)
+    for (int i = 0; i < k && requeue != NULL; i++)
         requeue(ctx, ids[i]);
     free(ids);
 }

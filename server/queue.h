@@ -84,7 +84,8 @@ void queue_job_done(queue *q, queue_task *t, srv_job_status status);
 
 /* Drain: no new tasks; waits up to grace_ms for running tasks, then
  * cancels the rest and waits for them to return.  Workers' queue_take
- * then returns -1.  Calls requeue(ctx, id) for every job left running. */
+ * then returns -1.  Calls requeue(ctx, id) (unless NULL) for every job left
+ * running. */
 void queue_drain(queue *q, int grace_ms, void (*requeue)(void *, const char *), void *ctx);
 
 /* Counts: active jobs by status and tasks running. */
