@@ -251,7 +251,7 @@ function jobRow(job) {
   bar.max = 100;
   cell().append(bar);
   cell().textContent = job.created ? new Date(job.created).toLocaleTimeString() : '';
-  cell('actions');
+  cell('job-actions');
   return tr;
 }
 
@@ -267,7 +267,7 @@ function updateRow(tr, job) {
   bar.title = (job.progress || 0) + ' %';
   if (tr.dataset.status === job.status) return;
   tr.dataset.status = job.status;
-  const actions = tr.querySelector('td.actions');
+  const actions = tr.querySelector('td.job-actions');
   actions.replaceChildren();
   if (job.status === 'successful') actions.append(button('plot', () => showResult(job.id)));
   if (!FINAL.includes(job.status)) actions.append(button('cancel', () => cancelJob(job.id)));
