@@ -114,6 +114,12 @@ def test_progress_flows_back_and_cancel_kills_the_child():
     check(D.wait_status(doc["id"], timeout=60)["status"] == "successful")
 
 
+def test_the_daemon_exits_cleanly():
+    D.stop()
+    check(D.proc.returncode == 0, "rotord exited %s:\n%s" % (D.proc.returncode,
+                                                             "\n".join(D.lines[-30:])))
+
+
 def main():
     global D
     missing = [p for p in (ROTORD, ROTOR, SWEEP) if not os.access(p, os.X_OK)]
@@ -128,7 +134,8 @@ def main():
     try:
         return run([test_a_sweep_above_the_threshold_runs_through_the_launcher,
                     test_a_sweep_below_the_threshold_runs_in_process,
-                    test_progress_flows_back_and_cancel_kills_the_child])
+                    test_progress_flows_back_and_cancel_kills_the_child,
+                    test_the_daemon_exits_cleanly])
     finally:
         D.close()
         os.unlink(SUPP)
