@@ -160,6 +160,23 @@ def test_bad_request_exits_2_with_the_problem():
     check(p.returncode == 2 and b"cannot read" in p.stderr, p.stderr)
 
 
+def test_a_run_failure_exits_1_with_the_same_problem_as_rotor_run():
+    # soft bearings: the sweep's static equilibrium does not converge
+    req = {"analysis": "bifurcation",
+           "model": {"bearings": {"bearing1": {"Kb": 1e-3}, "bearing2": {"Kb": 1e-3}}},
+           "sweep": {"param": "speed", "values": [1000, 2000, 3000]},
+           "solver": {"transient_revs": 2, "record_revs": 8, "steps_per_rev": 16}}
+    path = write_req("basefail", req)
+    p = subprocess.run([ROTOR, "run", path], capture_output=True, timeout=60)
+    check(p.returncode == 1, p.returncode)
+    ref = p.stderr.decode().splitlines()[0]
+    check(json.loads(ref)["status"] == 422, ref)
+    for n in (1, 2):
+        q = mpi(n, path)
+        check(q.returncode == 1, (n, q.returncode, q.stderr))
+        check(q.stderr.decode().splitlines()[0] == ref, (n, q.stderr[:400]))
+
+
 def test_result_to_stdout_and_progress_lines():
     path = write_req("bifurcation", CASES["bifurcation"])
     p = mpi(2, path, "--progress")
