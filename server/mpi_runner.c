@@ -7,6 +7,7 @@
  * (lines "task I HEX" and "progress D N").  The launcher string is the
  * operator's, shell syntax by design (like a hostfile option).
  */
+#define _GNU_SOURCE   /* pipe2: close-on-exec from the start */
 #include "server/mpi_runner.h"
 
 #include <errno.h>
@@ -227,7 +228,10 @@ static pid_t spawn_child(int *in_w, int *out_r, int *err_r)
     posix_spawn_file_actions_t fa;
     posix_spawnattr_t attr;
     int fa_ok = 0, attr_ok = 0;
-    if (pipe(pin) != 0 || pipe(pout) != 0 || pipe(perr) != 0)
+    /* close-on-exec, so that a child started meanwhile by another worker
+     * does not hold this child's stdin open (rank 0 reads to its end) */
+    if (pipe2(pin, O_CLOEXEC) != 0 || pipe2(pout, O_CLOEXEC) != 0 ||
+        pipe2(perr, O_CLOEXEC) != 0)
         goto done;
     if (posix_spawn_file_actions_init(&fa) != 0)
         goto done;
@@ -250,12 +254,6 @@ static pid_t spawn_child(int *in_w, int *out_r, int *err_r)
         posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGDEF |
                                             POSIX_SPAWN_SETSIGMASK) != 0)
         goto done;
-    /* the pipes' other ends are closed by the dup2s' sources: close them
-     * in the child too */
-    int ends[] = {pin[0], pin[1], pout[0], pout[1], perr[0], perr[1]};
-    for (size_t k = 0; k < sizeof ends / sizeof ends[0]; k++)
-        if (posix_spawn_file_actions_addclose(&fa, ends[k]) != 0)
-            goto done;
     if (posix_spawn(&pid, "/bin/sh", &fa, &attr, argv, environ) != 0)
         pid = -1;
 done:

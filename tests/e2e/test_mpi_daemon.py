@@ -86,6 +86,12 @@ def test_a_sweep_above_the_threshold_runs_through_the_launcher():
     check(len(lines) == 1 and "12 points via" in lines[0], lines)
 
 
+def test_two_mpi_jobs_at_once():
+    a, b = D.submit(dict(BIG, G=1)), D.submit(dict(BIG, G=4))
+    for doc in (a, b):
+        check(D.wait_status(doc["id"], timeout=90)["status"] == "successful", doc)
+
+
 def test_a_sweep_below_the_threshold_runs_in_process():
     before = len(mpi_lines())
     doc = D.submit(BELOW)
@@ -133,6 +139,7 @@ def main():
                              "--mpi-threshold", str(THRESHOLD)], env=ENV).start()
     try:
         return run([test_a_sweep_above_the_threshold_runs_through_the_launcher,
+                    test_two_mpi_jobs_at_once,
                     test_a_sweep_below_the_threshold_runs_in_process,
                     test_progress_flows_back_and_cancel_kills_the_child,
                     test_the_daemon_exits_cleanly])
