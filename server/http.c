@@ -192,7 +192,7 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
             r->discarded += n;
             return r->discarded > 16 * (size_t)SRV_BODY_MAX ? MHD_NO : MHD_YES;
         }
-        srv_buf_printf(&r->body, "%.*s", (int)n, upload_data);
+        srv_buf_append(&r->body, upload_data, n);
         if (r->body.failed)
             return MHD_NO;
         return MHD_YES;

@@ -244,6 +244,27 @@ void srv_buf_printf(srv_buf *b, const char *fmt, ...)
     }
 }
 
+void srv_buf_append(srv_buf *b, const char *data, size_t n)
+{
+    if (b->failed)
+        return;
+    if (b->len + n + 1 > b->cap) {
+        size_t cap = b->cap ? b->cap : 1024;
+        while (cap < b->len + n + 1)
+            cap *= 2;
+        char *p = realloc(b->p, cap);
+        if (p == NULL) {
+            b->failed = 1;
+            return;
+        }
+        b->p = p;
+        b->cap = cap;
+    }
+    memcpy(b->p + b->len, data, n);
+    b->len += n;
+    b->p[b->len] = '\0';
+}
+
 void srv_buf_free(srv_buf *b)
 {
     free(b->p);

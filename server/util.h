@@ -78,5 +78,7 @@ typedef struct srv_buf {
 } srv_buf;
 
 void srv_buf_printf(srv_buf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* Appends n bytes as they are (NUL bytes included). */
+void srv_buf_append(srv_buf *b, const char *data, size_t n);
 void srv_buf_free(srv_buf *b);
 #endif

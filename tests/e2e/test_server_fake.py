@@ -80,6 +80,9 @@ def test_bad_request_is_400_with_pointers():
     s, h, doc = D.json("POST", "/v1/jobs", b'{"analysis":"response","analysis":"response"}',
                        {"Content-Type": "application/json"})
     check(s == 400, "duplicate keys must be rejected")
+    s, h, doc = D.json("POST", "/v1/jobs", b'{"analysis":"response"}\x00{"x":1}',
+                       {"Content-Type": "application/json"})
+    check(s == 400, "a NUL byte must not cut the body short")
     s, h, doc = D.json("POST", "/v1/jobs", b'{not json', {"Content-Type": "application/json"})
     check(s == 400 and doc["status"] == 400, (s, doc))
 
