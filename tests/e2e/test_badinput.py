@@ -244,8 +244,8 @@ def cases():
                  "/../../etc/passwd"]:
         C.append(get("job id " + path[:60], path, (404, 414) if len(path) > 4000 else 404))
     C.append(get("DELETE an unknown job", "/v1/jobs/" + UNKNOWN_ID, 404, method="DELETE"))
-    C.append(get("events of an unknown job", "/v1/jobs/%s/events" % UNKNOWN_ID, 404,
-                 known="R1"))
+    # R1 (fixed in 8b49b25): this freed an uninitialised pointer
+    C.append(get("events of an unknown job", "/v1/jobs/%s/events" % UNKNOWN_ID, 404))
     C.append(get("events of a traversal id", "/v1/jobs/..%2f..%2f/events", 404))
     for q in ["limit=-1", "limit=abc", "limit=100000000000000000000", "status=bogus",
               "after=zzz", "after=../../x"]:
