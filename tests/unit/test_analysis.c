@@ -6,30 +6,12 @@
 #include <cmocka.h>
 
 #include "core/internal.h"
+#include "tests/unit/fixtures.h"
 
 #include <math.h>
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
-
-static void linear_rotor(rotor_model *m)
-{
-    rotor_model_paper(m);
-    for (int b = 0; b < 2; b++) {
-        rotor_bearing *br = &m->bearings[b];
-        br->type = ROTOR_BEARING_LINEAR;
-        br->kxx = br->kyy = 2e7;
-    }
-}
-
-static rotor_system *make(const rotor_model *m)
-{
-    rotor_system *s = NULL;
-    rotor_error err;
-    if (rotor_system_create(m, &s, &err) != ROTOR_OK)
-        fail_msg("rotor_system_create: %s", err.msg);
-    return s;
-}
 
 /* Test 1: orders 0.8, 1 and 2 on bins (160 revolutions): amplitudes back
  * within 1% and orders within one bin. */

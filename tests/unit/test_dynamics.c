@@ -7,6 +7,7 @@
 #include <cmocka.h>
 
 #include "core/internal.h"
+#include "tests/unit/fixtures.h"
 
 #include <complex.h>
 #include <lapacke.h>
@@ -14,27 +15,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* The paper's shaft and disks on isotropic linear bearings (2e7 N/m). */
-static void linear_rotor(rotor_model *m)
-{
-    rotor_model_paper(m);
-    for (int b = 0; b < 2; b++) {
-        rotor_bearing *br = &m->bearings[b];
-        br->type = ROTOR_BEARING_LINEAR;
-        br->kxx = br->kyy = 2e7;
-        br->kxy = br->kyx = 0;
-        br->cxx = br->cyy = 0;
-    }
-}
-
-static rotor_system *make(const rotor_model *m)
-{
-    rotor_system *s = NULL;
-    rotor_error err;
-    if (rotor_system_create(m, &s, &err) != ROTOR_OK)
-        fail_msg("rotor_system_create: %s", err.msg);
-    return s;
-}
 
 static void run(const rotor_system *s, const rotor_run *r, const rotor_state *init,
                 rotor_response *out)
