@@ -293,13 +293,20 @@ static int run_update(store *st, sqlite3_stmt *s)
     return ret;
 }
 
+/* The running mark is the one write that needs no fsync of its own: lost
+ * in a crash, the job is still accepted and is queued again at start, as
+ * a running one would be.  So it commits with synchronous=NORMAL (in WAL
+ * mode: no fsync; the next FULL commit syncs its frame too) and saves one
+ * fsync per job on the way to its result (bench/daemon.py). */
 int store_set_running(store *st, const char *id, int64_t started_ms)
 {
     pthread_mutex_lock(&st->lock);
+    sqlite3_exec(st->db, "PRAGMA synchronous=NORMAL;", NULL, NULL, NULL);
     sqlite3_stmt *s = st->q[Q_RUNNING];
     bind_text(s, 1, id);
     sqlite3_bind_int64(s, 2, started_ms);
     int ret = run_update(st, s);
+    sqlite3_exec(st->db, "PRAGMA synchronous=FULL;", NULL, NULL, NULL);
     pthread_mutex_unlock(&st->lock);
     return ret;
 }
