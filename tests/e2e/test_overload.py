@@ -155,8 +155,10 @@ def test_drain_answers_503_with_retry_after():
         check(s == 202, (s, doc))
         d.wait_status(doc["id"], ("running",))
         d.signal(signal.SIGTERM)
-        t0 = time.time()   # the signal is handled asynchronously: wait for it
-        while time.time() - t0 < 10 and d.http("GET", "/readyz", timeout=5)[0] != 503:
+        # the signal is handled asynchronously (and later still under TSan):
+        # wait until the daemon logged that it drains
+        t0 = time.time()
+        while time.time() - t0 < 10 and not any("draining" in line for line in d.lines):
             time.sleep(0.02)
         seen = collections.Counter()
         t0 = time.time()
