@@ -51,7 +51,7 @@ $(BUILD)/librotorsrv.a: $(SRV_OBJ)
 	@mkdir -p $(dir $@)
 	$(AR) rcs $@ $^
 
-$(BUILD)/rotor: $(BUILD)/obj/cli/rotor.o $(BUILD)/librotorapi.a $(BUILD)/librotorcore.a
+$(BUILD)/rotor: $(BUILD)/obj/cli/rotor.o $(BUILD)/obj/cli/textio.o $(BUILD)/librotorapi.a $(BUILD)/librotorcore.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(API_LIBS) $(MATH_LIBS)
 $(BUILD)/rotord: $(BUILD)/obj/server/main.o $(BUILD)/librotorsrv.a $(BUILD)/librotorapi.a $(BUILD)/librotorcore.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(SRV_LIBS) $(API_LIBS) $(MATH_LIBS)

@@ -17,6 +17,7 @@
 #include <unistd.h>
 
 #include "api/job.h"
+#include "cli/textio.h"
 #include "core/analysis.h"
 
 void openblas_set_num_threads(int);
@@ -30,52 +31,6 @@ static void usage(void)
                     "       rotor validate REQ.json\n"
                     "       rotor preset paper\n"
                     "REQ.json may be - for stdin.\n");
-}
-
-/* Reads a whole file ("-" = stdin).  Allocates; NULL with errno set. */
-static char *read_all(const char *path, size_t *len)
-{
-    FILE *f = strcmp(path, "-") == 0 ? stdin : fopen(path, "rb");
-    char *buf = NULL;
-    size_t cap = 0, n = 0;
-    if (!f)
-        return NULL;
-    for (;;) {
-        if (n + 4096 + 1 > cap) {
-            size_t ncap = cap ? cap * 2 : 65536;
-            char *nb = realloc(buf, ncap);
-            if (!nb)
-                goto fail;
-            buf = nb;
-            cap = ncap;
-        }
-        size_t got = fread(buf + n, 1, cap - n - 1, f);
-        n += got;
-        if (got == 0)
-            break;
-    }
-    if (ferror(f))
-        goto fail;
-    if (f != stdin)
-        fclose(f);
-    buf[n] = '\0';
-    *len = n;
-    return buf;
-fail:
-    if (f != stdin)
-        fclose(f);
-    free(buf);
-    return NULL;
-}
-
-static int write_text(const char *path, const char *text)
-{
-    FILE *f = path ? fopen(path, "wb") : stdout;
-    if (!f)
-        return -1;
-    int bad = fputs(text, f) < 0 || fputc('\n', f) == EOF;
-    bad |= path ? fclose(f) != 0 : fflush(f) != 0;
-    return bad ? -1 : 0;
 }
 
 static double now_s(void)
@@ -180,7 +135,7 @@ static int print_problem(char *problem, int code)
 static api_job *load_job(const char *path, int *code)
 {
     size_t len = 0;
-    char *text = read_all(path, &len), *problem = NULL;
+    char *text = textio_read(path, &len), *problem = NULL;
     api_job *job = NULL;
     if (!text) {
         char detail[512];
@@ -230,7 +185,7 @@ static int cmd_run(int argc, char **argv)
     if (st == API_OK || st == API_EFAILED)   /* a failed run has its problem */
         st = api_job_result(job, now_s() - t0, &result, &problem);
     if (st == API_OK) {
-        if (write_text(out, result) != 0) {
+        if (textio_write(out, result) != 0) {
             fprintf(stderr, "rotor: cannot write %s: %s\n", out ? out : "stdout",
                     strerror(errno));
             code = EXIT_RUN_FAILED;
@@ -262,7 +217,7 @@ static int cmd_validate(int argc, char **argv)
     json_t *doc = json_loads(api_job_canonical(job), 0, &jerr);
     char *text = doc ? json_dumps(doc, JSON_INDENT(2) | JSON_SORT_KEYS | JSON_REAL_PRECISION(17))
                      : NULL;
-    code = text && write_text(NULL, text) == 0 ? 0 : EXIT_RUN_FAILED;
+    code = text && textio_write(NULL, text) == 0 ? 0 : EXIT_RUN_FAILED;
     free(text);
     json_decref(doc);
     api_job_free(job);
@@ -280,7 +235,7 @@ static int cmd_preset(int argc, char **argv)
         fprintf(stderr, "rotor: unknown preset %s (known: paper)\n", argv[0]);
         return EXIT_BAD_REQUEST;
     }
-    int code = write_text(NULL, text) == 0 ? 0 : EXIT_RUN_FAILED;
+    int code = textio_write(NULL, text) == 0 ? 0 : EXIT_RUN_FAILED;
     free(text);
     return code;
 }

@@ -12,7 +12,7 @@ MPI_LIBS   := $(shell $(MPICC) -showme:link 2>/dev/null || echo -lmpi)
 
 $(BUILD)/obj/mpi/rotor_sweep.o: CFLAGS += $(MPI_CFLAGS)
 
-$(BUILD)/rotor-sweep: $(BUILD)/obj/mpi/rotor_sweep.o $(BUILD)/librotorapi.a $(BUILD)/librotorcore.a
+$(BUILD)/rotor-sweep: $(BUILD)/obj/mpi/rotor_sweep.o $(BUILD)/obj/cli/textio.o $(BUILD)/librotorapi.a $(BUILD)/librotorcore.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(MPI_LIBS) $(API_LIBS) $(MATH_LIBS)
 
 all: $(BUILD)/rotor-sweep

@@ -34,6 +34,7 @@
 #include <unistd.h>
 
 #include "api/job.h"
+#include "cli/textio.h"
 #include "api/task_io.h"
 #include "core/analysis.h"
 
@@ -81,52 +82,6 @@ static int wait_req(MPI_Request *req)
             nap(500);
     }
     return rc;
-}
-
-/* Reads a whole file ("-" = stdin).  Allocates; NULL with errno set. */
-static char *read_all(const char *path, size_t *len)
-{
-    FILE *f = strcmp(path, "-") == 0 ? stdin : fopen(path, "rb");
-    char *buf = NULL;
-    size_t cap = 0, n = 0;
-    if (!f)
-        return NULL;
-    for (;;) {
-        if (n + 4096 + 1 > cap) {
-            size_t ncap = cap ? cap * 2 : 65536;
-            char *nb = realloc(buf, ncap);
-            if (!nb)
-                goto fail;
-            buf = nb;
-            cap = ncap;
-        }
-        size_t got = fread(buf + n, 1, cap - n - 1, f);
-        n += got;
-        if (got == 0)
-            break;
-    }
-    if (ferror(f))
-        goto fail;
-    if (f != stdin)
-        fclose(f);
-    buf[n] = '\0';
-    *len = n;
-    return buf;
-fail:
-    if (f != stdin)
-        fclose(f);
-    free(buf);
-    return NULL;
-}
-
-static int write_text(const char *path, const char *text)
-{
-    FILE *f = path ? fopen(path, "wb") : stdout;
-    if (!f)
-        return -1;
-    int bad = fputs(text, f) < 0 || fputc('\n', f) == EOF;
-    bad |= path ? fclose(f) != 0 : fflush(f) != 0;
-    return bad ? -1 : 0;
 }
 
 static void put_i64(unsigned char *p, int64_t v)
@@ -442,7 +397,7 @@ static char *share_request(const char *path, size_t *len, int *code)
     long long n = -1;
     if (g_rank == 0) {
         size_t got = 0;
-        text = read_all(path, &got);
+        text = textio_read(path, &got);
         if (text && got <= (size_t)INT32_MAX) {
             n = (long long)got;
         } else {
@@ -540,7 +495,7 @@ static int run(int argc, char **argv, int size, int funneled)
     if (st == API_OK || st == API_EFAILED)   /* a failed run has its problem */
         st = api_job_result(job, wall, &result, &problem);
     if (st == API_OK) {
-        if (write_text(out, result) != 0) {
+        if (textio_write(out, result) != 0) {
             fprintf(stderr, "rotor-sweep: cannot write %s: %s\n", out ? out : "stdout",
                     strerror(errno));
             code = EXIT_RUN_FAILED;

@@ -1,0 +1,51 @@
+/* cli/textio.c - see cli/textio.h. */
+#include "cli/textio.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+char *textio_read(const char *path, size_t *len)
+{
+    FILE *f = strcmp(path, "-") == 0 ? stdin : fopen(path, "rb");
+    char *buf = NULL;
+    size_t cap = 0, n = 0;
+    if (!f)
+        return NULL;
+    for (;;) {
+        if (n + 4096 + 1 > cap) {
+            size_t ncap = cap ? cap * 2 : 65536;
+            char *nb = realloc(buf, ncap);
+            if (!nb)
+                goto fail;
+            buf = nb;
+            cap = ncap;
+        }
+        size_t got = fread(buf + n, 1, cap - n - 1, f);
+        n += got;
+        if (got == 0)
+            break;
+    }
+    if (ferror(f))
+        goto fail;
+    if (f != stdin)
+        fclose(f);
+    buf[n] = '\0';
+    *len = n;
+    return buf;
+fail:
+    if (f != stdin)
+        fclose(f);
+    free(buf);
+    return NULL;
+}
+
+int textio_write(const char *path, const char *text)
+{
+    FILE *f = path ? fopen(path, "wb") : stdout;
+    if (!f)
+        return -1;
+    int bad = fputs(text, f) < 0 || fputc('\n', f) == EOF;
+    bad |= path ? fclose(f) != 0 : fflush(f) != 0;
+    return bad ? -1 : 0;
+}
