@@ -1,12 +1,13 @@
 """Crash safety soak: SIGKILL rotord at random moments while jobs stream in.
 
-A submitter thread POSTs small, distinct response requests (real engine,
-build/rotord), each with its own Idempotency-Key; a POST whose answer is
+A submitter thread POSTs small, distinct requests (real engine,
+build/rotord; responses and, every 5th, a 3-point sweep), each with its own
+Idempotency-Key; a POST whose answer is
 lost to a kill is retried with the same key after the restart, so every
 submission ends with exactly one job.  The main thread kills the daemon
 with SIGKILL SOAK_KILLS times (default 5; `make soak` uses 50) at random
-moments (SOAK_SEED picks them; printed) and restarts it on the same data
-directory.  At the end:
+moments (SOAK_SEED picks them; printed; every third kill lands during a
+SIGTERM drain) and restarts it on the same data directory.  At the end:
 
   - every job that got 202 is successful, and its result equals
     `build/rotor run` of its request (stats.wall_s removed);
@@ -45,7 +46,12 @@ SOLVER = {"transient_revs": 40, "record_revs": 8, "steps_per_rev": 32}
 
 
 def job_request(i):
-    """The i-th request: distinct (speed), small, a mix of loads and rub."""
+    """The i-th request: distinct (speed), small, a mix of loads and rub;
+    every 5th a 3-point sweep (several tasks, run on both workers)."""
+    if i % 5 == 4:
+        return {"analysis": "bifurcation", "sweep": {"param": "speed", "values": [
+            900 + 3.25 * i, 1500 + 3.25 * i, 2100 + 3.25 * i]}, "rub": {"disk1": True},
+            "solver": SOLVER}
     return {"analysis": "response", "speed": 800 + 3.25 * i, "attitude": ("none", "pitch",
             "yaw", "roll")[i % 4], "G": (i % 7) * 0.5, "rub": {"disk1": i % 2 == 0,
             "disk2": i % 3 == 0}, "solver": SOLVER}
@@ -156,6 +162,9 @@ def test_sigkill_soak_loses_no_accepted_job():
         t0 = time.time()
         for k in range(KILLS):
             time.sleep(rng.uniform(0.05, 0.6))
+            if k % 3 == 2:   # some kills land in the middle of a SIGTERM drain
+                d.proc.send_signal(signal.SIGTERM)
+                time.sleep(rng.uniform(0, 0.3))
             d.proc.send_signal(signal.SIGKILL)
             d.proc.wait()
             d.start()
