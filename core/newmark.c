@@ -688,6 +688,79 @@ static rotor_status initial_acceleration(integrator *it, const rotor_run *run, r
     return st;
 }
 
+/* The Newton matrix A = I + S J (J block-diagonal, 2x2 per channel).  A
+ * channel out of contact (a rub inside its clearance, a bearing whose balls
+ * all float) has J = 0, so its columns of A are those of I and A is block
+ * triangular: only the block of the active channels needs factoring, and
+ * the inactive corrections follow by substitution.  That is the same
+ * Newton step, with an 8x8 factorisation shrunk to 4x4 whenever the rubs
+ * are out of contact. */
+typedef struct newton_matrix {
+    int na;                  /* active unknowns */
+    int act[MAX_M];          /* their indices in z */
+    double A[MAX_M * MAX_M]; /* LU of the active block, na x na */
+    int piv[MAX_M];
+} newton_matrix;
+
+static int newton_factor(const integrator *it, newton_matrix *nm)
+{
+    int m = it->m, na = 0;
+    for (int c = 0; c < it->n_ch; c++) {
+        const double *J = it->J + 4 * c;
+        if (J[0] != 0 || J[1] != 0 || J[2] != 0 || J[3] != 0) {
+            nm->act[na++] = 2 * c;
+            nm->act[na++] = 2 * c + 1;
+        }
+    }
+    nm->na = na;
+    for (int r = 0; r < na; r++) {
+        const double *Si = it->S + nm->act[r] * m;
+        for (int q = 0; q < na; q += 2) {
+            int c = nm->act[q] / 2;
+            const double *J = it->J + 4 * c;
+            double s0 = Si[2 * c], s1 = Si[2 * c + 1];
+            nm->A[r * na + q] = s0 * J[0] + s1 * J[2];
+            nm->A[r * na + q + 1] = s0 * J[1] + s1 * J[3];
+        }
+        nm->A[r * na + r] += 1;
+    }
+    return na > 0 ? lu_factor(nm->A, nm->piv, na) : 0;
+}
+
+/* g <- A^-1 g with the factors of newton_factor (and the tangents J it was
+ * built from). */
+static void newton_solve(const integrator *it, const newton_matrix *nm, double *g)
+{
+    int m = it->m, na = nm->na;
+    if (na == m) {
+        lu_solve(nm->A, nm->piv, g, m);
+        return;
+    }
+    double ga[MAX_M];
+    for (int r = 0; r < na; r++)
+        ga[r] = g[nm->act[r]];
+    if (na > 0)
+        lu_solve(nm->A, nm->piv, ga, na);
+    int is_act[MAX_M] = {0};
+    for (int r = 0; r < na; r++) {
+        is_act[nm->act[r]] = 1;
+        g[nm->act[r]] = ga[r];
+    }
+    for (int i = 0; i < m; i++) {
+        if (is_act[i])
+            continue;
+        const double *Si = it->S + i * m;
+        double acc = g[i];
+        for (int q = 0; q < na; q += 2) {
+            int c = nm->act[q] / 2;
+            const double *J = it->J + 4 * c;
+            double s0 = Si[2 * c], s1 = Si[2 * c + 1];
+            acc -= (s0 * J[0] + s1 * J[2]) * ga[q] + (s0 * J[1] + s1 * J[3]) * ga[q + 1];
+        }
+        g[i] = acc;
+    }
+}
+
 /* One Newmark step from state index k to k + 1 (x, v, a in it->xva). */
 static rotor_status newmark_step(integrator *it, long k, rotor_error *err)
 {
@@ -705,7 +778,7 @@ static rotor_status newmark_step(integrator *it, long k, rotor_error *err)
     }
     if (m > 0) {
         double t1 = (k + 1) * it->dt;
-        double zl[MAX_M], z[MAX_M], g[MAX_M], A[MAX_M * MAX_M];
+        double zl[MAX_M], z[MAX_M], g[MAX_M];
         double scale = 1e-9;
         for (int ch = 0; ch < it->n_ch; ch++) {
             const rotor_channel *q = &it->ch[ch];
@@ -731,7 +804,8 @@ static rotor_status newmark_step(integrator *it, long k, rotor_error *err)
          * factored for a full Newton step.  The check differs from the
          * exact-tangent correction only by O(|dz_prev|) relative, far
          * inside the tolerance, and saves one factorisation per step. */
-        int conv = 0, iter = 0, factored = 0, piv[MAX_M];
+        int conv = 0, iter = 0, factored = 0;
+        newton_matrix nm;
         double dmax = 0;
         while (iter < it->max_iter) {
             /* the confirming evaluation needs the forces only: the tangents
@@ -749,7 +823,7 @@ static rotor_status newmark_step(integrator *it, long k, rotor_error *err)
             if (chord) {
                 double gc[MAX_M];
                 memcpy(gc, g, sizeof(double) * (size_t)m);
-                lu_solve(A, piv, gc, m);
+                newton_solve(it, &nm, gc);
                 dmax = 0;
                 for (int i = 0; i < m; i++) {
                     double d = fabs(gc[i]);
@@ -763,23 +837,12 @@ static rotor_status newmark_step(integrator *it, long k, rotor_error *err)
                 }
             }
             if (!chord) {
-                /* A = I + S J, J block-diagonal 2x2 per channel */
-                for (int i = 0; i < m; i++) {
-                    const double *Si = it->S + i * m;
-                    for (int ch = 0; ch < it->n_ch; ch++) {
-                        const double *J = it->J + 4 * ch;
-                        double s0 = Si[2 * ch], s1 = Si[2 * ch + 1];
-                        A[i * m + 2 * ch] = s0 * J[0] + s1 * J[2];
-                        A[i * m + 2 * ch + 1] = s0 * J[1] + s1 * J[3];
-                    }
-                    A[i * m + i] += 1;
-                }
-                if (lu_factor(A, piv, m) != 0)
+                if (newton_factor(it, &nm) != 0)
                     return rotor_fail(err, ROTOR_ENOCONV, "newmark",
                                       "singular Newton matrix at t = %.6g s (speed %g rad/s)", t1,
                                       it->speed);
                 factored = 1;
-                lu_solve(A, piv, g, m);
+                newton_solve(it, &nm, g);
             }
             iter++;
             dmax = 0;
