@@ -160,6 +160,8 @@ def test_drain_answers_503_with_retry_after():
         t0 = time.time()
         while time.time() - t0 < 10 and not any("draining" in line for line in d.lines):
             time.sleep(0.02)
+        check(any("draining" in line for line in d.lines),
+              "SIGTERM not handled within 10 s (docs/reliability.md R7 under TSan)")
         seen = collections.Counter()
         t0 = time.time()
         while time.time() - t0 < 5 and d.proc.poll() is None:
