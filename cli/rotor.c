@@ -89,7 +89,7 @@ static void *worker(void *arg)
         r->finished++;
         if (st != API_OK && r->status == API_OK) {
             r->status = st;
-            r->cancel = 1;
+            __atomic_store_n(&r->cancel, 1, __ATOMIC_RELAXED);   /* read by running tasks */
         }
         if (r->show)
             show_progress(r, (double)r->finished / r->n_tasks);

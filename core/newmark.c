@@ -1065,7 +1065,8 @@ rotor_status rotor_response_run(const rotor_system *sys, const rotor_run *run,
             record_rub(&it, out);
         }
         if ((k & 4095) == 0 && k > 0) {
-            if (cancel && *cancel) {
+            /* the flag is set from another thread: an atomic read */
+            if (cancel && __atomic_load_n(cancel, __ATOMIC_RELAXED)) {
                 st = rotor_fail(err, ROTOR_ECANCELLED, "rotor_response_run", "cancelled");
                 goto done;
             }

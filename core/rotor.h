@@ -223,7 +223,8 @@ typedef struct rotor_response {
 typedef void (*rotor_progress_fn)(void *ctx, double fraction);
 
 /* Runs one time response.  cancel (may be NULL) is polled every few
- * thousand steps; progress (may be NULL) is called with 0..1. */
+ * thousand steps with an atomic load (another thread may set it with an
+ * atomic store); progress (may be NULL) is called with 0..1. */
 rotor_status rotor_response_run(const rotor_system *sys, const rotor_run *run,
                                 const rotor_state *init, rotor_response *out,
                                 const volatile int *cancel, rotor_progress_fn progress,

@@ -189,7 +189,7 @@ static void task_done(shared *s, api_status st)
     s->finished++;
     if (st != API_OK && s->status == API_OK) {
         s->status = st;
-        s->cancel = 1;
+        __atomic_store_n(&s->cancel, 1, __ATOMIC_RELAXED);   /* read by running tasks */
     }
     pthread_mutex_unlock(&s->lock);
 }

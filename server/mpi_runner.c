@@ -305,7 +305,7 @@ api_status mpi_runner_run(api_job *job, const volatile int *cancel, api_progress
     int status = 0, reaped = 0, killed = 0;
     int64_t kill_at = 0;
     while (!reaped) {
-        if (((cancel && *cancel) || local != API_OK || io.oom) && !killed) {
+        if (((cancel && __atomic_load_n(cancel, __ATOMIC_RELAXED)) || local != API_OK || io.oom) && !killed) {
             kill(-pid, SIGTERM);
             killed = 1;
             kill_at = srv_mono_ms() + KILL_GRACE_MS;
@@ -367,7 +367,7 @@ api_status mpi_runner_run(api_job *job, const volatile int *cancel, api_progress
     int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
     if (local != API_OK)
         return local;   /* cancelled, or the sweep's base system failed */
-    if (cancel && *cancel)
+    if (cancel && __atomic_load_n(cancel, __ATOMIC_RELAXED))
         return API_ECANCELLED;
     if (io.oom)
         return API_ENOMEM;
