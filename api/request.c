@@ -640,6 +640,34 @@ static int put(json_t *o, const char *key, json_t *v, int *bad)
     return 0;
 }
 
+/* The normalised model is complete, but it is still applied as a merge
+ * patch onto the preset when the normalised request is read again (rotord
+ * re-creates unfinished jobs from it, and a result's "request" must run
+ * the same case).  A preset disk or bearing that the request removed must
+ * therefore stay removed: it is written as null, which keeps the
+ * normalised request a fixed point of normalisation. */
+static int mark_removed(json_t *model, const json_t *preset)
+{
+    static const char *const groups[] = {"disks", "bearings"};
+    for (size_t g = 0; g < sizeof groups / sizeof groups[0]; g++) {
+        json_t *have = json_object_get(model, groups[g]);
+        const json_t *base = json_object_get(preset, groups[g]);
+        const char *name;
+        json_t *v;
+        if (!json_is_object(base))
+            continue;
+        if (!have) {
+            if (json_object_set_new(model, groups[g], have = json_object()) != 0)
+                return -1;
+        }
+        json_object_foreach((json_t *)base, name, v) {
+            if (!json_object_get(have, name) && json_object_set_new(have, name, json_null()) != 0)
+                return -1;
+        }
+    }
+    return 0;
+}
+
 static json_t *build_normalised(const api_request *req, const sweep_form *form,
                                 json_t *model_json)
 {
@@ -765,7 +793,7 @@ json_t *api_request_normalise(const json_t *doc, api_request *req, api_errors *e
     int model_ok = api_model_from_json(merged, patch, &req->base.model, e) == 0 &&
                    !model_type_bad;
     model_json = model_ok ? api_model_to_json(&req->base.model) : NULL;
-    if (model_ok && !model_json)
+    if (model_ok && (!model_json || mark_removed(model_json, preset) != 0))
         goto oom;
 
     parse_rub_flags(doc, &req->base.model, model_ok, e);

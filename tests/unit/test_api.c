@@ -276,6 +276,41 @@ static void test_every_field_round_trips(void **state)
     json_decref(n);
 }
 
+/* Normalising the normalised request changes nothing, also when the
+ * model removes preset members (rotord re-creates unfinished jobs from the
+ * stored normalised text: it must run the same case) or changes a bearing's
+ * type or the damping form. */
+static void test_normalisation_is_a_fixed_point(void **state)
+{
+    (void)state;
+    static const char *const cases[] = {
+        "{\"analysis\":\"response\",\"model\":{\"disks\":{\"disk2\":null}}}",
+        "{\"analysis\":\"response\",\"model\":{\"bearings\":{\"bearing2\":null,"
+        "\"b3\":{\"node\":3,\"type\":\"linear\",\"kxx\":1e7,\"kyy\":1e7,\"cxx\":0,\"cyy\":0}}}}",
+        "{\"analysis\":\"response\",\"model\":{\"bearings\":{\"bearing1\":{\"type\":\"linear\","
+        "\"kxx\":2e7,\"kyy\":2e7,\"cxx\":0,\"cyy\":0}},\"damping\":{\"alpha\":1,\"beta\":1e-5}}}",
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        json_t *n = normalised(cases[k]);
+        char *text = json_dumps(n, JSON_COMPACT | JSON_SORT_KEYS | JSON_REAL_PRECISION(17));
+        json_t *again = normalised(text);
+        if (!json_equal(n, again))
+            fail_msg("case %zu is not a fixed point", k);
+        char *h1 = hash_of(cases[k]), *h2 = hash_of(text);
+        assert_string_equal(h1, h2);
+        free(h1);
+        free(h2);
+        free(text);
+        json_decref(again);
+        json_decref(n);
+    }
+    /* and the removed disk stays removed */
+    json_t *n = normalised(cases[0]);
+    assert_null(json_object_get(at(n, "rub"), "disk2"));
+    assert_true(json_is_null(at(n, "model/disks/disk2")));
+    json_decref(n);
+}
+
 static void test_defaults_filled_per_analysis(void **state)
 {
     (void)state;
@@ -772,6 +807,7 @@ int main(void)
         cmocka_unit_test(test_merge_patch_rfc7386_examples),
         cmocka_unit_test(test_merge_patch_nested_keeps_siblings),
         cmocka_unit_test(test_every_field_round_trips),
+        cmocka_unit_test(test_normalisation_is_a_fixed_point),
         cmocka_unit_test(test_defaults_filled_per_analysis),
         cmocka_unit_test(test_sweep_task_counts),
         cmocka_unit_test(test_hash_ignores_defaults_order_and_number_form),
