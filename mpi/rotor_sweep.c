@@ -220,7 +220,7 @@ static api_status run_master(api_job *job, int size, int compute, progress *pg, 
         s.blob = NULL;
         s.len = NULL;
         s.status = API_ENOMEM;
-        s.cancel = 1;   /* deal nothing; still stop the workers */
+        __atomic_store_n(&s.cancel, 1, __ATOMIC_RELAXED);   /* deal nothing; stop the workers */
     }
     pthread_mutex_init(&s.lock, NULL);
     pthread_t tid;
