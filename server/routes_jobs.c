@@ -99,6 +99,8 @@ enum MHD_Result srv_route_jobs_post(srv_req *r)
     api_status st = api_job_create(text, r->body.len, &job, &problem);
     if (st == API_EINVALID)
         return srv_reply_problem_text(r, 400, problem);
+    if (st == API_EFAILED && problem != NULL)   /* api/job.h: a run-failed problem */
+        return srv_reply_problem_text(r, 422, problem);
     if (st != API_OK) {
         free(problem);
         return srv_reply_problem(r, 500, "the request could not be prepared");
