@@ -14,6 +14,7 @@
 #include <errno.h>
 #include <libgen.h>
 #include <limits.h>
+#include <poll.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
@@ -68,9 +69,19 @@ static void *signal_main(void *arg)
 {
     sigset_t *stop_signals = arg;
     unsigned char sig;
-    /* The one thread of ours that takes the stop signals (see main). */
+    /* The one thread of ours that takes the stop signals (see main).  It
+     * waits with a timed poll rather than a blocking read: ThreadSanitizer
+     * delivers an asynchronous signal only when the thread next enters an
+     * intercepted call, and a read that never returns would keep SIGTERM
+     * from ever running its handler there (docs/reliability.md R7). */
     pthread_sigmask(SIG_UNBLOCK, stop_signals, NULL);
     for (;;) {
+        struct pollfd pf = {.fd = signal_pipe[0], .events = POLLIN};
+        int rc = poll(&pf, 1, 200);
+        if (rc == 0 || (rc < 0 && errno == EINTR))
+            continue;
+        if (rc < 0)
+            return NULL;
         ssize_t n = read(signal_pipe[0], &sig, 1);
         if (n == 1)
             break;
