@@ -15,7 +15,7 @@ SIGTERM drain) and restarts it on the same data directory.  At the end:
     phantom), results/ holds exactly one file per job and no temporaries;
   - PRAGMA integrity_check on rotord.db is "ok" (python's sqlite3).
 
-A second, deterministic case (known bug R2, XFAIL unless SOAK_STRICT=1):
+A second, deterministic case (bug R2, fixed):
 a job whose model removes a preset disk is recovered after a SIGKILL and
 must still give the same result as `rotor run`.
 
@@ -40,7 +40,6 @@ ROTORD = os.path.join(BUILD, "rotord")
 ROTOR = os.path.join(BUILD, "rotor")
 KILLS = int(os.environ.get("SOAK_KILLS", "5"))
 SEED = int(os.environ.get("SOAK_SEED", str(random.randrange(1 << 30))))
-STRICT = os.environ.get("SOAK_STRICT") == "1"
 TOKEN = "soak-" + uuid.uuid4().hex
 SOLVER = {"transient_revs": 40, "record_revs": 8, "steps_per_rev": 32}
 
@@ -224,8 +223,9 @@ def test_sigkill_soak_loses_no_accepted_job():
 
 
 def test_recovered_job_with_a_removed_disk_equals_rotor_run():
-    """Known bug R2: recovery re-validates the stored canonical request, and
-    re-validating it brings back a preset disk that the request removed."""
+    """Recovery re-validates the stored canonical request: a preset disk that
+    the request removed must stay removed (R2, fixed: the normalised model
+    writes it as null)."""
     req = {"analysis": "response", "speed": 1500, "model": {"disks": {"disk2": None}},
            "solver": {"transient_revs": 200, "record_revs": 16, "steps_per_rev": 64}}
     d = Daemon(ROTORD, args=["--workers", "1"], token=TOKEN).start()
@@ -242,30 +242,16 @@ def test_recovered_job_with_a_removed_disk_equals_rotor_run():
         check(done["status"] == "successful", done)
         s, h, res = d.json("GET", "/v1/jobs/%s/result" % doc["id"])
         want = rotor_run(req)
-        check("disk2" not in res["request"]["model"]["disks"],
+        check(res["request"]["model"]["disks"].get("disk2") is None
+              and "disk2" not in res["request"]["rub"],
               "the recovered job runs with disk2 back in its model")
         check(without_wall(res) == without_wall(want), "recovered result differs from rotor run")
     finally:
         d.close()
 
 
-def known(bug, fn):
-    """Runs fn; a failure is reported as XFAIL unless SOAK_STRICT=1."""
-    def wrapper():
-        try:
-            fn()
-        except AssertionError as e:
-            if STRICT:
-                raise
-            print("XFAIL %s [%s]: %s" % (fn.__name__, bug, e))
-            return
-        print("XPASS %s [%s]: the bug seems fixed; drop the mark" % (fn.__name__, bug))
-    wrapper.__name__ = fn.__name__
-    return wrapper
-
-
 TESTS = [test_sigkill_soak_loses_no_accepted_job,
-         known("R2", test_recovered_job_with_a_removed_disk_equals_rotor_run)]
+         test_recovered_job_with_a_removed_disk_equals_rotor_run]
 
 
 def main():

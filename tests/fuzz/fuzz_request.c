@@ -20,15 +20,11 @@ static void die(const char *what, const char *text)
     abort();
 }
 
-static int strict;
-
 int LLVMFuzzerInitialize(int *argc, char ***argv)
 {
     (void)argc;
     (void)argv;
     openblas_set_num_threads(1);
-    const char *s = getenv("FUZZ_STRICT");
-    strict = s != NULL && strcmp(s, "1") == 0;
     return 0;
 }
 
@@ -47,15 +43,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (api_job_task_count(job) < 1)
             die("job without tasks", canon);
         /* The normalised request is a fixed point: it validates again, to
-         * the same canonical text.  Off unless FUZZ_STRICT=1 while the
-         * known bug is open (docs/reliability.md, R2: a preset disk or
-         * bearing removed with null comes back when the normalised request
-         * is validated again). */
-        if (!strict) {
-            api_job_free(job);
-            free(problem);
-            return 0;
-        }
+         * the same canonical text (rotord re-creates unfinished jobs from
+         * it; docs/reliability.md R2). */
         api_job *again = NULL;
         char *p2 = NULL;
         api_status st2 = api_job_create(canon, strlen(canon), &again, &p2);
