@@ -471,7 +471,13 @@ def test_second_signal_exits_at_once_and_the_store_survives():
         j = d.submit(req(tasks=1, ms=3000))
         d.wait_status(j["id"], ("running",))
         d.signal(signal.SIGTERM)
-        time.sleep(0.2)
+        # the second signal only after the first was taken: two signals
+        # sent back to back may merge into one while pending (and do under
+        # ThreadSanitizer, which defers delivery)
+        t0 = time.time()
+        while time.time() - t0 < 10 and not any("draining" in line for line in d.lines):
+            time.sleep(0.02)
+        check(any("draining" in line for line in d.lines), "no draining line after SIGTERM")
         d.signal(signal.SIGTERM)
         rc = d.wait_exit(5)
         check(rc != 0, rc)
