@@ -5,10 +5,8 @@
 #       libFuzzer + ASan + UBSan harnesses of tests/fuzz/ built in build-fuzz/,
 #       each run for FUZZ_SECONDS on its corpus (tests/fuzz/corpus/<name>/,
 #       new inputs go to build-fuzz/corpus/<name>/), crashes in build-fuzz/crash/.
-#   make tsan [TSAN_KNOWN=1]
-#                   unit + e2e tests built with -fsanitize=thread in build-tsan/;
-#                   fails on any ThreadSanitizer report (reports in build-tsan/tsan-reports/);
-#                   TSAN_KNOWN=1 suppresses the open bugs of tests/tsan/known.supp.
+#   make tsan       unit + e2e tests built with -fsanitize=thread in build-tsan/;
+#                   fails on any ThreadSanitizer report (reports in build-tsan/tsan-reports/).
 #   make valgrind   memcheck on rotor run|validate|preset and one rotord session.
 #   make soak [SOAK_KILLS=50]   SIGKILL/restart soak (tests/e2e/test_soak.py).
 
@@ -63,14 +61,12 @@ fuzz: fuzz-build
 # --- ThreadSanitizer -----------------------------------------------------
 # halt_on_error=0 + log_path: the suite runs to its end and every report
 # lands in a file; any file there fails the target.
-# TSAN_KNOWN=1 applies tests/tsan/known.supp (open bugs only, each named).
 TSAN_REPORTS = $(CURDIR)/build-tsan/tsan-reports
-TSAN_SUPP    = $(if $(filter 1,$(TSAN_KNOWN)), suppressions=$(CURDIR)/tests/tsan/known.supp)
 tsan: deps
 	@rm -rf $(TSAN_REPORTS); mkdir -p $(TSAN_REPORTS)
 	@$(MAKE) --no-print-directory BUILD=build-tsan OPT=-O1 CC=clang \
 	  SAN="-fsanitize=thread -fno-omit-frame-pointer" all build-tsan/rotord-fake $(subst $(BUILD)/,build-tsan/,$(UNIT_BIN))
-	@OPENBLAS_NUM_THREADS=1 TSAN_OPTIONS="halt_on_error=0 second_deadlock_stack=1 log_path=$(TSAN_REPORTS)/tsan$(TSAN_SUPP)" \
+	@OPENBLAS_NUM_THREADS=1 TSAN_OPTIONS="halt_on_error=0 second_deadlock_stack=1 log_path=$(TSAN_REPORTS)/tsan" \
 	  SOAK_KILLS=2 $(MAKE) --no-print-directory BUILD=build-tsan OPT=-O1 CC=clang \
 	  SAN="-fsanitize=thread -fno-omit-frame-pointer" unit e2e; rc=$$?; \
 	n=$$(ls $(TSAN_REPORTS) | wc -l); \
