@@ -12,11 +12,13 @@
 const char srv_config_usage[] =
     "usage: rotord [--listen HOST:PORT] [--data DIR] [--workers N] [--token-file F]\n"
     "              [--log-level error|warn|info|debug] [--queue-max N]\n"
-    "              [--http-threads N] [--drain-timeout S] [--web-dir DIR] [--openapi F]\n"
+    "              [--http-threads N] [--drain-timeout S] [--conn-timeout S]\n"
+    "              [--header-timeout S] [--web-dir DIR] [--openapi F]\n"
     "              [--mpi-launcher 'mpirun -np 8 --hostfile hosts'] [--mpi-threshold N]\n"
     "Each flag also from the environment: ROTORD_LISTEN, ROTORD_DATA, ROTORD_WORKERS,\n"
     "ROTORD_TOKEN_FILE, ROTORD_LOG_LEVEL, ROTORD_QUEUE_MAX, ROTORD_HTTP_THREADS,\n"
-    "ROTORD_DRAIN_TIMEOUT, ROTORD_WEB_DIR, ROTORD_OPENAPI, ROTORD_MPI_LAUNCHER,\n"
+    "ROTORD_DRAIN_TIMEOUT, ROTORD_CONN_TIMEOUT, ROTORD_HEADER_TIMEOUT, ROTORD_WEB_DIR,\n"
+    "ROTORD_OPENAPI, ROTORD_MPI_LAUNCHER,\n"
     "ROTORD_MPI_THRESHOLD.  Sweeps of at least --mpi-threshold points (default 100)\n"
     "run as '<launcher> rotor-sweep' when a launcher is given (docs/cluster.md).\n";
 
@@ -42,6 +44,8 @@ static const option_def options[] = {
     INT_OPT("--http-threads", "ROTORD_HTTP_THREADS", http_threads, 1, 256),
     INT_OPT("--queue-max", "ROTORD_QUEUE_MAX", queue_max, 1, 10000000),
     INT_OPT("--drain-timeout", "ROTORD_DRAIN_TIMEOUT", drain_s, 0, 3600),
+    INT_OPT("--conn-timeout", "ROTORD_CONN_TIMEOUT", conn_timeout_s, 1, 3600),
+    INT_OPT("--header-timeout", "ROTORD_HEADER_TIMEOUT", header_timeout_s, 1, 3600),
     {"--log-level", "ROTORD_LOG_LEVEL", 2, offsetof(srv_config, log_level), 0, 0, 0},
 };
 #define NOPTIONS (sizeof options / sizeof options[0])
@@ -93,6 +97,7 @@ int srv_config_parse(srv_config *c, int argc, char **argv, char *err, size_t err
     c->log_level = SRV_LOG_INFO;
     c->drain_s = 5;
     c->conn_timeout_s = 30;
+    c->header_timeout_s = 10;
     c->mpi_threshold = 100;
     for (size_t i = 0; i < NOPTIONS; i++) {
         const char *v = getenv(options[i].env);

@@ -19,7 +19,8 @@ typedef struct srv_config {
     int queue_max;
     int log_level;
     int drain_s;
-    int conn_timeout_s;
+    int conn_timeout_s;      /* idle connections closed after this */
+    int header_timeout_s;    /* a request's headers must arrive within this */
     char mpi_launcher[2048];   /* "" = off (server/mpi_runner.h) */
     int mpi_threshold;         /* sweep points that go to MPI */
 } srv_config;

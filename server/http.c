@@ -11,6 +11,7 @@
 #include <strings.h>
 #include <unistd.h>
 
+#include "server/conn_guard.h"
 #include "server/log.h"
 #include "server/metrics.h"
 
@@ -175,6 +176,7 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
         snprintf(r->method, sizeof r->method, "%s", method);
         snprintf(r->path, sizeof r->path, "%s", url);
         *con_cls = r;
+        conn_guard_request_started(conn);
         return request_begin(r, url);
     }
     if (*upload_data_size != 0) {
@@ -209,7 +211,7 @@ static void on_completed(void *cls, struct MHD_Connection *conn, void **con_cls,
 {
     srv_app *app = cls;
     srv_req *r = *con_cls;
-    (void)conn;
+    conn_guard_request_done(conn);
     if (r == NULL)
         return;
     *con_cls = NULL;
@@ -242,8 +244,11 @@ static void mhd_logger(void *cls, const char *fmt, va_list ap)
     srv_log(SRV_LOG_WARN, "http: %s", msg);
 }
 
+/* One HTTP daemon per process: its header guard (conn_guard.h). */
+static conn_guard *header_guard;
+
 struct MHD_Daemon *srv_http_start(srv_app *app, const char *listen, int threads,
-                                  int conn_timeout_s, int *port)
+                                  int conn_timeout_s, int header_timeout_s, int *port)
 {
     char host[128];
     const char *colon = strrchr(listen, ':');
@@ -278,6 +283,11 @@ struct MHD_Daemon *srv_http_start(srv_app *app, const char *listen, int threads,
     }
     if (p < 0 || p > 65535)
         goto bad;
+    header_guard = conn_guard_start(1000 * header_timeout_s);
+    if (header_guard == NULL) {
+        srv_log(SRV_LOG_ERROR, "cannot start the header guard");
+        return NULL;
+    }
     struct MHD_Daemon *d = MHD_start_daemon(
         flags, 0, NULL, NULL, on_request, app,
         MHD_OPTION_EXTERNAL_LOGGER, mhd_logger, NULL,
@@ -288,9 +298,12 @@ struct MHD_Daemon *srv_http_start(srv_app *app, const char *listen, int threads,
         MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)128,
         MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)(64 * 1024),
         MHD_OPTION_NOTIFY_COMPLETED, on_completed, app,
+        MHD_OPTION_NOTIFY_CONNECTION, conn_guard_notify, header_guard,
         MHD_OPTION_END);
     if (d == NULL) {
         srv_log(SRV_LOG_ERROR, "cannot listen on %s", listen);
+        conn_guard_stop(header_guard);
+        header_guard = NULL;
         return NULL;
     }
     const union MHD_DaemonInfo *info = MHD_get_daemon_info(d, MHD_DAEMON_INFO_BIND_PORT);
@@ -317,4 +330,6 @@ void srv_http_stop(struct MHD_Daemon *d, int wait_ms)
         usleep(20 * 1000);
     }
     MHD_stop_daemon(d);
+    conn_guard_stop(header_guard);
+    header_guard = NULL;
 }

@@ -73,7 +73,7 @@ struct srv_req {
 /* Starts the daemon on listen ("host:port", port 0: any); *port gets the
  * bound port.  NULL on failure (logged). */
 struct MHD_Daemon *srv_http_start(srv_app *app, const char *listen, int threads,
-                                  int conn_timeout_s, int *port);
+                                  int conn_timeout_s, int header_timeout_s, int *port);
 /* Stops accepting, waits up to wait_ms for open connections, stops. */
 void srv_http_stop(struct MHD_Daemon *d, int wait_ms);
 

@@ -262,7 +262,8 @@ int main(int argc, char **argv)
         goto drain;
     app.workers_up = 1;
     int port = 0;
-    http = srv_http_start(&app, cfg.listen, cfg.http_threads, cfg.conn_timeout_s, &port);
+    http = srv_http_start(&app, cfg.listen, cfg.http_threads, cfg.conn_timeout_s,
+                          cfg.header_timeout_s, &port);
     if (http == NULL)
         goto drain;
     char host[128];

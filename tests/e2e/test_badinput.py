@@ -354,10 +354,15 @@ def idle_connection_closed():
 
 
 def byte_per_second_closed():
-    th, st = slowloris(45, 1.0)
-    th.join(50)
+    """The daemon runs with --header-timeout 3: headers that trickle in two
+    bytes a second are cut off after about 3 s (R4, fixed by the header
+    guard, server/conn_guard.c)."""
+    th, st = slowloris(20, 0.5)
+    th.join(25)
     if st["closed_after"] is None:
-        return "a connection sending a header byte per second was not closed in 45 s"
+        return "a connection sending header bytes slowly was not closed in 20 s"
+    if st["closed_after"] > 8:
+        return "the slow connection was closed only after %.1f s" % st["closed_after"]
     return None
 
 
@@ -366,18 +371,18 @@ def main():
     if not os.access(ROTORD, os.X_OK):
         print("SKIP: %s not built\n0 passed, 0 failed" % ROTORD)
         return 0
-    D = Daemon(ROTORD, args=["--workers", "1"], token=TOKEN).start()
+    D = Daemon(ROTORD, args=["--workers", "1", "--header-timeout", "3"], token=TOKEN).start()
     passed = failed = xfail = 0
     t_start = time.time()
     try:
         all_cases = cases()
         extra = [("slow-loris: 32 slow connections do not block others",
-                  slowloris_case_concurrent, None)]
+                  slowloris_case_concurrent, None),
+                 ("slow-loris: trickling headers are closed by the header deadline",
+                  byte_per_second_closed, None)]
         if SLOW:
             extra += [("slow-loris: an idle connection is closed by the timeout",
-                       idle_connection_closed, None),
-                      ("slow-loris: a byte per second is closed by a deadline",
-                       byte_per_second_closed, "R4")]
+                       idle_connection_closed, None)]
         runs = [(c.name, c.run, c.known) for c in all_cases] + extra
         only = sys.argv[1:]
         for name, fn, known in runs:

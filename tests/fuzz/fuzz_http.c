@@ -99,7 +99,7 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
     if (worker_pool_start(2, app.q, app.st, &pool) != 0)
         exit(1);
     app.workers_up = 1;
-    http = srv_http_start(&app, "127.0.0.1:0", 2, 5, &port);
+    http = srv_http_start(&app, "127.0.0.1:0", 2, 5, 5, &port);
     if (http == NULL)
         exit(1);
     atexit(stop_all);
