@@ -165,7 +165,6 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
 {
     srv_app *app = cls;
     srv_req *r = *con_cls;
-    (void)version;
     if (r == NULL) {
         r = calloc(1, sizeof *r);
         if (r == NULL)
@@ -177,6 +176,10 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
         snprintf(r->path, sizeof r->path, "%s", url);
         *con_cls = r;
         conn_guard_request_started(conn);
+        /* RFC 9112 s3.2: an HTTP/1.1 request without Host is a 400 */
+        if (strcmp(version, MHD_HTTP_VERSION_1_1) == 0 &&
+            MHD_lookup_connection_value(conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_HOST) == NULL)
+            return srv_reply_problem(r, 400, "an HTTP/1.1 request needs a Host header");
         return request_begin(r, url);
     }
     if (*upload_data_size != 0) {

@@ -272,7 +272,7 @@ def cases():
                   content_length=True, headers=[("Transfer-Encoding", "chunked")],
                   want=(400,), known="R3"))
     C.append(Case("no Host header", b"GET /v1/jobs HTTP/1.1\r\nAuthorization: Bearer " +
-                  TOKEN.encode() + b"\r\n\r\n", 400, "GET", known="R3"))
+                  TOKEN.encode() + b"\r\n\r\n", 400, "GET"))
     C.append(Case("malformed request line", b"GET\r\n\r\n", 400, "GET", known="R3"))
     C.append(Case("HTTP/2.0 request line", raw_request("GET", "/v1/jobs", version="HTTP/2.0"),
                   (400, 505), "GET", known="R3"))
