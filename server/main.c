@@ -94,7 +94,14 @@ static void *signal_main(void *arg)
     stop_requested = 1;
     pthread_cond_signal(&stop_cond);
     pthread_mutex_unlock(&stop_lock);
-    return NULL;
+    /* Stay: this thread is the one with the stop signals unblocked, and the
+     * handler exits on the second one.  The timed poll again lets
+     * ThreadSanitizer deliver it. */
+    for (;;) {
+        struct pollfd pf = {.fd = signal_pipe[0], .events = POLLIN};
+        if (poll(&pf, 1, 200) > 0 && read(signal_pipe[0], &sig, 1) <= 0)
+            return NULL;
+    }
 }
 
 /* A path next to the binary: <bindir>/../rel, into buf; 0 if it exists. */
