@@ -89,6 +89,9 @@ enum MHD_Result srv_reply_json(srv_req *r, unsigned status, char *json);
 enum MHD_Result srv_reply_problem(srv_req *r, unsigned status, const char *detail);
 /* A problem document text (taken over); its "status" member is kept. */
 enum MHD_Result srv_reply_problem_text(srv_req *r, unsigned status, char *problem);
+/* The job of the request body (api_job_create), or NULL with the request
+ * answered: 400 with the validation problem, 422 run-failed, 500. */
+struct api_job *srv_job_from_body(srv_req *r, enum MHD_Result *answered);
 /* 429/503 with Retry-After. */
 enum MHD_Result srv_reply_busy(srv_req *r, unsigned status, int retry_after_s,
                                const char *detail);

@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "api/job.h"
 #include "server/http.h"
 #include "server/log.h"
 #include "server/metrics.h"
@@ -121,4 +122,23 @@ const char *srv_header(srv_req *r, const char *name)
 const char *srv_query(srv_req *r, const char *name)
 {
     return MHD_lookup_connection_value(r->conn, MHD_GET_ARGUMENT_KIND, name);
+}
+
+api_job *srv_job_from_body(srv_req *r, enum MHD_Result *answered)
+{
+    api_job *job = NULL;
+    char *problem = NULL;
+    const char *text = r->body.p != NULL ? r->body.p : "";
+    api_status st = api_job_create(text, r->body.len, &job, &problem);
+    if (st == API_OK)
+        return job;
+    if (st == API_EINVALID)
+        *answered = srv_reply_problem_text(r, 400, problem);
+    else if (st == API_EFAILED && problem != NULL)   /* api/job.h: a run-failed problem */
+        *answered = srv_reply_problem_text(r, 422, problem);
+    else {
+        free(problem);
+        *answered = srv_reply_problem(r, 500, "the request could not be prepared");
+    }
+    return NULL;
 }

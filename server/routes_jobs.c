@@ -86,8 +86,6 @@ static int idem_key_ok(const char *k)
 enum MHD_Result srv_route_jobs_post(srv_req *r)
 {
     srv_app *app = r->app;
-    api_job *job = NULL;
-    char *problem = NULL;
     char id[SRV_ID_LEN + 1], other_hash[65];
     enum MHD_Result ret;
     if (srv_app_draining(app))
@@ -95,16 +93,9 @@ enum MHD_Result srv_route_jobs_post(srv_req *r)
     const char *idem = srv_header(r, "Idempotency-Key");
     if (idem != NULL && !idem_key_ok(idem))
         return srv_reply_problem(r, 400, "Idempotency-Key must be 1..255 printable characters");
-    const char *text = r->body.p != NULL ? r->body.p : "";
-    api_status st = api_job_create(text, r->body.len, &job, &problem);
-    if (st == API_EINVALID)
-        return srv_reply_problem_text(r, 400, problem);
-    if (st == API_EFAILED && problem != NULL)   /* api/job.h: a run-failed problem */
-        return srv_reply_problem_text(r, 422, problem);
-    if (st != API_OK) {
-        free(problem);
-        return srv_reply_problem(r, 500, "the request could not be prepared");
-    }
+    api_job *job = srv_job_from_body(r, &ret);
+    if (job == NULL)
+        return ret;
     const char *hash = api_job_hash(job);
     if (idem != NULL) {
         int rc = store_find_idem(app->st, idem, id, other_hash);

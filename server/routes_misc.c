@@ -9,18 +9,10 @@
 
 enum MHD_Result srv_route_validate(srv_req *r)
 {
-    api_job *job = NULL;
-    char *problem = NULL;
-    const char *text = r->body.p != NULL ? r->body.p : "";
-    api_status st = api_job_create(text, r->body.len, &job, &problem);
-    if (st == API_EINVALID)
-        return srv_reply_problem_text(r, 400, problem);
-    if (st == API_EFAILED && problem != NULL)   /* api/job.h: a run-failed problem */
-        return srv_reply_problem_text(r, 422, problem);
-    if (st != API_OK) {
-        free(problem);
-        return srv_reply_problem(r, 500, "the request could not be prepared");
-    }
+    enum MHD_Result ret;
+    api_job *job = srv_job_from_body(r, &ret);
+    if (job == NULL)
+        return ret;
     const char *canon = api_job_canonical(job);
     struct MHD_Response *resp =
         srv_response_copy(canon, strlen(canon), "application/json");
