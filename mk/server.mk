@@ -19,7 +19,7 @@ run-daemon: $(BUILD)/rotord
 	@echo "rotord on http://127.0.0.1:8080, data in ./var/ (Ctrl-C stops it)."
 	@echo "In another terminal, submit the paper's pitching case, wait for it, print the result:"
 	@echo
-	@printf '%s\n' '  ID=$$(curl -s -X POST -H '\''Content-Type: application/json'\'' -d '\''{"analysis":"response","speed":2400,"attitude":"pitch","G":5,"rub":{"disk1":true,"disk2":true}}'\'' http://127.0.0.1:8080/v1/jobs | sed '\''s/.*"id":"\([0-9a-f]*\)".*/\1/'\''); until curl -s "http://127.0.0.1:8080/v1/jobs/$$ID?wait=30" | grep -qE '\''"status":"(successful|failed|dismissed)"'\''; do :; done; curl -s http://127.0.0.1:8080/v1/jobs/$$ID/result'
+	@printf '%s\n' '  ID=$$(curl -s -X POST -H '\''Content-Type: application/json'\'' -d '\''{"analysis":"response","speed":2400,"attitude":"pitch","G":5,"rub":{"disk1":true,"disk2":true}}'\'' http://127.0.0.1:8080/v1/jobs | sed '\''s/.*"id":"\([0-9a-f]*\)".*/\1/'\''); until curl -s "http://127.0.0.1:8080/v1/jobs/$$ID?wait=30" | grep -qE '\''"status":"(successful|failed|dismissed)"'\''; do sleep 1; done; curl -s http://127.0.0.1:8080/v1/jobs/$$ID/result'
 	@echo
 	@mkdir -p var
 	@exec $(BUILD)/rotord --listen 127.0.0.1:8080 --data var
