@@ -66,7 +66,10 @@ def test_idempotency_key_returns_the_same_job():
     s2, h2, b = D.json("POST", "/v1/jobs", body, {"Idempotency-Key": key})
     check(s1 == 202 and s2 == 202 and a["id"] == b["id"], (s1, s2, a, b))
     check(h2["location"] == "/v1/jobs/" + a["id"])
-    s3, h3, c = D.json("POST", "/v1/jobs", req(ms=uniq_ms(400)), {"Idempotency-Key": key})
+    # another request for the same key: tasks=2 keeps it different from the
+    # first whatever uniq_ms draws (two draws can meet: 300 + r1 = 400 + r2)
+    s3, h3, c = D.json("POST", "/v1/jobs", req(tasks=2, ms=uniq_ms(400)),
+                       {"Idempotency-Key": key})
     check(s3 == 422 and h3["content-type"] == "application/problem+json", (s3, c))
     D.wait_status(a["id"])
 
