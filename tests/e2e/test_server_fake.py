@@ -24,8 +24,17 @@ def req(tasks=1, ms=50, **kw):
     return {"analysis": "response", "fake": fake}
 
 
+_used_ms = set()
+
+
 def uniq_ms(base=50):
-    return base + (uuid.uuid4().int % 1000)
+    """base plus a random 0..999 ms, never a value this run has used: equal
+    fake requests would meet in the result cache."""
+    while True:
+        ms = base + (uuid.uuid4().int % 1000)
+        if ms not in _used_ms:
+            _used_ms.add(ms)
+            return ms
 
 
 def test_submit_poll_result():
