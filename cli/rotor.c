@@ -125,13 +125,6 @@ static api_status run_tasks(api_job *job, int threads)
 
 /* ---- commands ------------------------------------------------------------- */
 
-static int print_problem(char *problem, int code)
-{
-    fprintf(stderr, "%s\n", problem ? problem : "{\"title\":\"out of memory\"}");
-    free(problem);
-    return code;
-}
-
 static api_job *load_job(const char *path, int *code)
 {
     size_t len = 0;
@@ -140,13 +133,13 @@ static api_job *load_job(const char *path, int *code)
     if (!text) {
         char detail[512];
         snprintf(detail, sizeof detail, "cannot read %s: %s", path, strerror(errno));
-        *code = print_problem(api_problem(400, "Invalid request", detail), EXIT_BAD_REQUEST);
+        *code = textio_problem(api_problem(400, "Invalid request", detail), EXIT_BAD_REQUEST);
         return NULL;
     }
     api_status st = api_job_create(text, len, &job, &problem);
     free(text);
     if (st != API_OK)
-        *code = print_problem(problem, st == API_EINVALID ? EXIT_BAD_REQUEST : EXIT_RUN_FAILED);
+        *code = textio_problem(problem, st == API_EINVALID ? EXIT_BAD_REQUEST : EXIT_RUN_FAILED);
     return job;
 }
 
@@ -194,7 +187,7 @@ static int cmd_run(int argc, char **argv)
         if (!problem)
             problem = api_problem(500, "Run failed",
                                   st == API_ECANCELLED ? "cancelled" : "out of memory");
-        code = print_problem(problem, EXIT_RUN_FAILED);
+        code = textio_problem(problem, EXIT_RUN_FAILED);
         problem = NULL;
     }
     free(result);

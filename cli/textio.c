@@ -49,3 +49,10 @@ int textio_write(const char *path, const char *text)
     bad |= path ? fclose(f) != 0 : fflush(f) != 0;
     return bad ? -1 : 0;
 }
+
+int textio_problem(char *problem, int code)
+{
+    fprintf(stderr, "%s\n", problem ? problem : "{\"title\":\"out of memory\"}");
+    free(problem);
+    return code;
+}

@@ -382,13 +382,6 @@ static int write_tasks(const char *path, const api_job *job)
     return bad ? -1 : 0;
 }
 
-static int print_problem(char *problem, int code)
-{
-    fprintf(stderr, "%s\n", problem ? problem : "{\"title\":\"out of memory\"}");
-    free(problem);
-    return code;
-}
-
 /* Rank 0 reads the request, every rank gets its text.  Allocates; NULL
  * with *code set (rank 0 printed the problem) when it cannot be read. */
 static char *share_request(const char *path, size_t *len, int *code)
@@ -404,7 +397,7 @@ static char *share_request(const char *path, size_t *len, int *code)
             char detail[512];
             snprintf(detail, sizeof detail, "cannot read %s: %s", path,
                      text ? "too large" : strerror(errno));
-            print_problem(api_problem(400, "Invalid request", detail), EXIT_BAD_REQUEST);
+            textio_problem(api_problem(400, "Invalid request", detail), EXIT_BAD_REQUEST);
             free(text);
             text = NULL;
         }
@@ -462,7 +455,7 @@ static int run(int argc, char **argv, int size, int funneled)
         if (g_rank == 0) {
             if (st == API_OK)
                 problem = api_problem(500, "Run failed", "a rank could not set up the job");
-            print_problem(problem, all);
+            textio_problem(problem, all);
         } else {
             free(problem);
         }
@@ -507,7 +500,7 @@ static int run(int argc, char **argv, int size, int funneled)
         if (!problem)
             problem = api_problem(500, "Run failed",
                                   st == API_ECANCELLED ? "cancelled" : "out of memory");
-        code = print_problem(problem, EXIT_RUN_FAILED);
+        code = textio_problem(problem, EXIT_RUN_FAILED);
         problem = NULL;
     }
     free(result);
