@@ -2,6 +2,7 @@
 #include "server/http.h"
 
 #include <arpa/inet.h>
+#include <errno.h>
 #include <netinet/in.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -12,6 +13,7 @@
 #include <unistd.h>
 
 #include "server/conn_guard.h"
+#include "server/gate.h"
 #include "server/log.h"
 #include "server/metrics.h"
 
@@ -148,6 +150,13 @@ static enum MHD_Result request_begin(srv_req *r, const char *url)
         r->handler = r->route->del;
     if (r->handler == NULL)
         return reply_allow(r);
+    /* A chunked body is refused before it is read: libmicrohttpd answers
+     * bad chunk framing itself with an HTML page (no hook in 0.9.75), and
+     * the 1 MiB cap is then known only part-way through the upload.
+     * Answering now makes libmicrohttpd discard the body unparsed. */
+    if (srv_header(r, MHD_HTTP_HEADER_TRANSFER_ENCODING) != NULL)
+        return srv_reply_problem(r, 411, "send the body with a Content-Length; chunked "
+                                         "uploads are not accepted");
     if (strcmp(r->method, "POST") == 0) {
         const char *cl = srv_header(r, MHD_HTTP_HEADER_CONTENT_LENGTH);
         if (cl != NULL && strtoull(cl, NULL, 10) > SRV_BODY_MAX)
@@ -187,16 +196,10 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
         *upload_data_size = 0;
         if (r->status != 0)
             return MHD_YES;   /* answered already: discard */
-        if (r->too_large || r->body.len + n > SRV_BODY_MAX) {
-            /* MHD 0.9.75 cannot queue an answer in the middle of an
-             * upload: discard the rest and answer 413 at its end, but
-             * close the connection of a client that keeps sending. */
-            if (!r->too_large)
-                srv_buf_free(&r->body);
-            r->too_large = 1;
-            r->discarded += n;
-            return r->discarded > 16 * (size_t)SRV_BODY_MAX ? MHD_NO : MHD_YES;
-        }
+        /* Content-Length <= SRV_BODY_MAX was checked and chunked bodies
+         * refused (request_begin), so this only guards the buffer. */
+        if (r->body.len + n > SRV_BODY_MAX)
+            return MHD_NO;
         srv_buf_append(&r->body, upload_data, n);
         if (r->body.failed)
             return MHD_NO;
@@ -204,8 +207,6 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *conn, const 
     }
     if (r->status != 0)
         return MHD_YES;
-    if (r->too_large)
-        return srv_reply_problem(r, 413, "the request body is larger than 1 MiB");
     return r->handler(r);
 }
 
@@ -247,8 +248,11 @@ static void mhd_logger(void *cls, const char *fmt, va_list ap)
     srv_log(SRV_LOG_WARN, "http: %s", msg);
 }
 
-/* One HTTP daemon per process: its header guard (conn_guard.h). */
+/* One HTTP daemon per process: its header guard (conn_guard.h) and the
+ * gate that owns the listening socket (gate.h). */
 static conn_guard *header_guard;
+static gate *http_gate;
+#define HTTP_CONN_LIMIT 512u
 
 struct MHD_Daemon *srv_http_start(srv_app *app, const char *listen, int threads,
                                   int conn_timeout_s, int header_timeout_s, int *port)
@@ -265,8 +269,9 @@ struct MHD_Daemon *srv_http_start(srv_app *app, const char *listen, int threads,
     struct sockaddr_in sa4;
     struct sockaddr_in6 sa6;
     struct sockaddr *sa;
-    unsigned flags = MHD_USE_AUTO | MHD_USE_INTERNAL_POLLING_THREAD |
-                     MHD_ALLOW_SUSPEND_RESUME | MHD_USE_ERROR_LOG;
+    unsigned flags = MHD_USE_POLL | MHD_USE_INTERNAL_POLLING_THREAD |
+                     MHD_ALLOW_SUSPEND_RESUME | MHD_USE_ERROR_LOG |
+                     MHD_USE_NO_LISTEN_SOCKET | MHD_USE_ITC;
     memset(&sa4, 0, sizeof sa4);
     memset(&sa6, 0, sizeof sa6);
     if (host[0] == '[' && host[strlen(host) - 1] == ']') {
@@ -286,32 +291,43 @@ struct MHD_Daemon *srv_http_start(srv_app *app, const char *listen, int threads,
     }
     if (p < 0 || p > 65535)
         goto bad;
+    http_gate = gate_open(sa, sa->sa_family == AF_INET6 ? sizeof sa6 : sizeof sa4, port);
+    if (http_gate == NULL) {
+        srv_log(SRV_LOG_ERROR, "cannot listen on %s: %s", listen, strerror(errno));
+        return NULL;
+    }
     header_guard = conn_guard_start(1000 * header_timeout_s);
     if (header_guard == NULL) {
         srv_log(SRV_LOG_ERROR, "cannot start the header guard");
-        return NULL;
+        goto fail;
     }
     struct MHD_Daemon *d = MHD_start_daemon(
         flags, 0, NULL, NULL, on_request, app,
         MHD_OPTION_EXTERNAL_LOGGER, mhd_logger, NULL,
-        MHD_OPTION_SOCK_ADDR, sa,
         MHD_OPTION_THREAD_POOL_SIZE, (unsigned)threads,
         MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)conn_timeout_s,
-        MHD_OPTION_CONNECTION_LIMIT, (unsigned)512,
+        MHD_OPTION_CONNECTION_LIMIT, HTTP_CONN_LIMIT,
         MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)128,
         MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)(64 * 1024),
         MHD_OPTION_NOTIFY_COMPLETED, on_completed, app,
         MHD_OPTION_NOTIFY_CONNECTION, conn_guard_notify, header_guard,
         MHD_OPTION_END);
     if (d == NULL) {
-        srv_log(SRV_LOG_ERROR, "cannot listen on %s", listen);
-        conn_guard_stop(header_guard);
-        header_guard = NULL;
-        return NULL;
+        srv_log(SRV_LOG_ERROR, "cannot start the HTTP daemon");
+        goto fail;
     }
-    const union MHD_DaemonInfo *info = MHD_get_daemon_info(d, MHD_DAEMON_INFO_BIND_PORT);
-    *port = info != NULL ? info->port : (int)p;
+    if (gate_start(http_gate, d, 1000 * header_timeout_s, HTTP_CONN_LIMIT) != 0) {
+        srv_log(SRV_LOG_ERROR, "cannot start the connection gate");
+        MHD_stop_daemon(d);
+        goto fail;
+    }
     return d;
+fail:
+    conn_guard_stop(header_guard);
+    header_guard = NULL;
+    gate_close(http_gate);
+    http_gate = NULL;
+    return NULL;
 bad:
     srv_log(SRV_LOG_ERROR, "bad --listen %s (want host:port)", listen);
     return NULL;
@@ -321,9 +337,8 @@ void srv_http_stop(struct MHD_Daemon *d, int wait_ms)
 {
     if (d == NULL)
         return;
-    MHD_socket s = MHD_quiesce_daemon(d);
-    if (s != MHD_INVALID_SOCKET)
-        close(s);
+    gate_close(http_gate);   /* no new connections */
+    http_gate = NULL;
     int64_t end = srv_mono_ms() + wait_ms;
     while (srv_mono_ms() < end) {
         const union MHD_DaemonInfo *info =

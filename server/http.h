@@ -1,10 +1,11 @@
 /* server/http.h - the HTTP front: libmicrohttpd daemon, per-request
  * state, the dispatch table and the shared application state.
  *
+ * A connection's first request head has passed the gate (gate.h) first.
  * A request passes: route lookup (404/405), bearer check for /v1/ (401),
- * for POST the Content-Length cap (413, before the body is read) and
- * Content-Type (415), body accumulation (413 when a chunked body passes the
- * cap), then the route's handler.  A handler answers exactly once (a
+ * a chunked body (411), for POST the Content-Length cap (413, before the
+ * body is read) and Content-Type (415), body accumulation, then the
+ * route's handler.  A handler answers exactly once (a
  * srv_reply_* call) or suspends the connection through queue_wait and is
  * called again when resumed.  Per-request state is freed in the
  * completion callback, which also writes the access log line.
@@ -58,8 +59,6 @@ struct srv_req {
     char id[SRV_ID_LEN + 2];   /* the {id} segment, "" when malformed */
     int id_ok;
     srv_buf body;
-    int too_large;
-    size_t discarded;          /* bytes dropped after too_large */
     unsigned status;           /* 0 until answered */
     int64_t t0_mono_ms;
     /* long poll */

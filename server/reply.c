@@ -52,29 +52,9 @@ enum MHD_Result srv_reply_json(srv_req *r, unsigned status, char *json)
                                                            "application/json"));
 }
 
-static const char *reason(unsigned status)
-{
-    switch (status) {
-    case 400: return "Bad Request";
-    case 401: return "Unauthorized";
-    case 403: return "Forbidden";
-    case 404: return "Not Found";
-    case 405: return "Method Not Allowed";
-    case 409: return "Conflict";
-    case 410: return "Gone";
-    case 413: return "Content Too Large";
-    case 415: return "Unsupported Media Type";
-    case 422: return "Unprocessable Content";
-    case 429: return "Too Many Requests";
-    case 500: return "Internal Server Error";
-    case 503: return "Service Unavailable";
-    default: return "Error";
-    }
-}
-
 static char *problem_json(unsigned status, const char *detail)
 {
-    const char *title = reason(status);
+    const char *title = srv_status_reason(status);
     json_t *o = json_pack("{s:s, s:s, s:i, s:s}", "type", "about:blank", "title",
                           title ? title : "Error", "status", (int)status, "detail",
                           detail ? detail : "");

@@ -27,6 +27,10 @@ int srv_job_status_parse(const char *name);
 int srv_job_status_active(srv_job_status s);
 
 /* Wall clock, ms since the epoch; monotonic clock, ms. */
+/* The reason phrase of an HTTP status rotord answers ("Bad Request"),
+ * "Error" for others (RFC 9110 s15). */
+const char *srv_status_reason(unsigned status);
+
 int64_t srv_now_ms(void);
 int64_t srv_mono_ms(void);
 /* RFC 3339 UTC with milliseconds into buf (>= 32 bytes). */

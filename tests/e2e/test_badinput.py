@@ -10,7 +10,6 @@ clients, and idle and slow connections must be closed by the daemon.
 Cases marked known="Rn" are open bugs (docs/reliability.md): when they
 fail they count as XFAIL (not a failure), when they pass they print XPASS
 so the mark can be dropped.  BADINPUT_STRICT=1 turns XFAIL into failures.
-BADINPUT_SLOW=1 adds the long slow-loris timeout checks (about 70 s).
 
 Stdlib only; prints "N passed, N failed" last.
 """
@@ -29,7 +28,6 @@ from harness import BUILD, Daemon  # noqa: E402
 ROTORD = os.path.join(BUILD, "rotord")
 TOKEN = "badinput-" + uuid.uuid4().hex
 STRICT = os.environ.get("BADINPUT_STRICT") == "1"
-SLOW = os.environ.get("BADINPUT_SLOW") == "1"
 D = None
 UNKNOWN_ID = "0123456789abcdef0123456789abcdef"
 
@@ -218,7 +216,7 @@ def cases():
                b"\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n" +
                b"".join(b"100000\r\n" + b" " * 0x100000 + b"\r\n" for _ in range(3)) +
                b"0\r\n\r\n")
-    C.append(Case("3 MB chunked body", chunked, 413))
+    C.append(Case("3 MB chunked body", chunked, 411))
     # --- invalid UTF-8 and odd strings -----------------------------------
     for name, body in [
             ("invalid continuation byte", b'{"analysis":"resp\xc3\x28onse"}'),
@@ -252,9 +250,9 @@ def cases():
         C.append(get("list ?" + q, "/v1/jobs?" + q, 400))
     # --- headers ---------------------------------------------------------
     C.append(get("70 KB header", "/v1/jobs", (400, 413, 431),
-                 headers=[("X-Big", "x" * 70000)], known="R3"))
+                 headers=[("X-Big", "x" * 70000)]))
     C.append(get("2000 headers", "/v1/jobs", (400, 413, 431),
-                 headers=[("X-H%d" % i, "v") for i in range(2000)], known="R3"))
+                 headers=[("X-H%d" % i, "v") for i in range(2000)]))
     C.append(post("Idempotency-Key of 300 characters", req(G=0.5),
                   headers=[("Idempotency-Key", "k" * 300)]))
     C.append(post("Idempotency-Key with a control character", req(G=0.5),
@@ -264,21 +262,48 @@ def cases():
     C.append(post("Content-Type application/jsonx", req(), want=415,
                   ctype="application/jsonx"))
     C.append(post("Content-Length not a number", req(), content_length=False,
-                  headers=[("Content-Length", "abc")], want=(400, 413), known="R3"))
+                  headers=[("Content-Length", "abc")], want=(400, 413)))
     C.append(post("Content-Length past 2^64", req(), content_length=False,
-                  headers=[("Content-Length", "99999999999999999999999")], want=(400, 413),
-                  known="R3"))
+                  headers=[("Content-Length", "99999999999999999999999")], want=(400, 413)))
     C.append(post("Content-Length and chunked together", "5\r\n{\"a\":\r\n0\r\n\r\n",
                   content_length=True, headers=[("Transfer-Encoding", "chunked")],
-                  want=(400,), known="R3"))
+                  want=(400,)))
     C.append(Case("no Host header", b"GET /v1/jobs HTTP/1.1\r\nAuthorization: Bearer " +
                   TOKEN.encode() + b"\r\n\r\n", 400, "GET"))
-    C.append(Case("malformed request line", b"GET\r\n\r\n", 400, "GET", known="R3"))
+    C.append(Case("malformed request line", b"GET\r\n\r\n", 400, "GET"))
     C.append(Case("HTTP/2.0 request line", raw_request("GET", "/v1/jobs", version="HTTP/2.0"),
-                  (400, 505), "GET", known="R3"))
+                  (400, 505), "GET"))
     C.append(Case("header without a colon", b"GET /v1/jobs HTTP/1.1\r\nHost: x\r\n"
                   b"Authorization: Bearer " + TOKEN.encode() + b"\r\nnocolon\r\n\r\n",
-                  400, "GET", known="R3"))
+                  400, "GET"))
+    # --- request heads the gate answers (server/gate.c, R3) ---------------
+    auth = b"Authorization: Bearer " + TOKEN.encode() + b"\r\n"
+    C.append(Case("TLS handshake on the HTTP port",
+                  b"\x16\x03\x01\x02\x00\x01\x00\x01\xfc\x03\x03" + os.urandom(64), 400))
+    C.append(Case("obsolete line folding", b"GET /v1/jobs HTTP/1.1\r\nHost: x\r\n" + auth +
+                  b"X-A: a\r\n b\r\n\r\n", 400, "GET"))
+    C.append(Case("whitespace before a colon", b"GET /v1/jobs HTTP/1.1\r\nHost : x\r\n" +
+                  auth + b"\r\n", 400, "GET"))
+    C.append(Case("two Host headers", b"GET /v1/jobs HTTP/1.1\r\nHost: x\r\nHost: y\r\n" +
+                  auth + b"\r\n", 400, "GET"))
+    C.append(Case("a bare CR in a header", b"GET /v1/jobs HTTP/1.1\r\nHost: x\r\nX-A: a\rb\r\n" +
+                  auth + b"\r\n", 400, "GET"))
+    C.append(Case("NUL in the request line", b"GET /v1/\x00jobs HTTP/1.1\r\nHost: x\r\n\r\n",
+                  400, "GET"))
+    C.append(Case("HTTP/0.9 request line", b"GET /v1/jobs\r\n\r\n", 400, "GET"))
+    C.append(Case("20 KB request line", raw_request("GET", "/v1/" + "a" * 20000), (414,), "GET"))
+    C.append(Case("differing Content-Length values", raw_request(
+        "POST", "/v1/jobs", req(), content_length=False,
+        headers=[("Content-Length", "22"), ("Content-Length", "23")]), 400))
+    C.append(post("Transfer-Encoding gzip, chunked", "0\r\n\r\n", content_length=False,
+                  headers=[("Transfer-Encoding", "gzip, chunked")], want=501))
+    C.append(post("Transfer-Encoding chunked, gzip", "0\r\n\r\n", content_length=False,
+                  headers=[("Transfer-Encoding", "chunked, gzip")], want=400))
+    body = req(G=0.5).encode()
+    C.append(post("a well-formed chunked body", b"%x\r\n%s\r\n0\r\n\r\n" % (len(body), body),
+                  content_length=False, headers=[("Transfer-Encoding", "chunked")], want=411))
+    C.append(post("a malformed chunked body", b"zz\r\n{}\r\n0\r\n\r\n",
+                  content_length=False, headers=[("Transfer-Encoding", "chunked")], want=411))
     return C
 
 
@@ -338,17 +363,120 @@ def slowloris_case_concurrent():
     return None
 
 
+def half_head_gets_408():
+    """A head that stops half way gets a 408 problem document once the
+    header deadline (3 s here) passes, then the connection is closed."""
+    s = socket.create_connection(("127.0.0.1", D.port), timeout=20)
+    t0 = time.time()
+    try:
+        s.sendall(b"GET /v1/jobs HTTP/1.1\r\nHost")
+        r = http.client.HTTPResponse(s, method="GET")
+        try:
+            r.begin()
+        except (http.client.RemoteDisconnected, ConnectionResetError, socket.timeout) as e:
+            return "no answer to a half head: %r" % e
+        took = time.time() - t0
+        doc = json.loads(r.read())
+        if r.status != 408 or doc.get("status") != 408 or \
+                r.getheader("Content-Type") != "application/problem+json":
+            return "half head: %s %r" % (r.status, doc)
+        if not 2 < took < 8:
+            return "half head answered after %.1f s, deadline 3 s" % took
+        return None if s.recv(100) == b"" else "the connection stayed open after the 408"
+    finally:
+        s.close()
+
+
+def silent_connection_closed():
+    """A connection that sends nothing is closed at the deadline, unanswered."""
+    s = socket.create_connection(("127.0.0.1", D.port), timeout=20)
+    t0 = time.time()
+    try:
+        try:
+            r = s.recv(100)
+        except socket.timeout:
+            return "a silent connection was still open after 20 s"
+        took = time.time() - t0
+        return None if r == b"" and took < 8 else "silent: %r after %.0f s" % (r, took)
+    finally:
+        s.close()
+
+
+def pipelined_and_kept_alive():
+    """Requests after the first on a kept-alive connection bypass the gate
+    (server/gate.h) and are still served, pipelined or not."""
+    one = b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n"
+    s = socket.create_connection(("127.0.0.1", D.port), timeout=10)
+    try:
+        s.sendall(one * 3)
+        got = b""
+        while got.count(b"HTTP/1.1 200") < 3:
+            b = s.recv(65536)
+            if not b:
+                return "closed after %d answers" % got.count(b"HTTP/1.1 200")
+            got += b
+        s.sendall(one)
+        r = http.client.HTTPResponse(s, method="GET")
+        r.begin()
+        return None if r.status == 200 else "the fourth request answered %s" % r.status
+    finally:
+        s.close()
+
+
+def half_closed_connections_are_closed():
+    """A client that half-closes after its request gets its answer and then
+    the daemon's FIN within 2 s (under libmicrohttpd's epoll mode these sat
+    in CLOSE-WAIT until the 30 s timeout: R8)."""
+    body = b"{}"
+    sends = {
+        "GET": b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n",
+        "POST with body": b"POST /v1/validate HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " +
+        TOKEN.encode() + b"\r\nContent-Type: application/json\r\nContent-Length: 2\r\n\r\n" +
+        body,
+        "answer then half a request": b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\nGET /heal",
+        "half a body": b"POST /v1/validate HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n"
+        b"Content-Type: application/json\r\n\r\n{\"a\":",
+    }
+    for name, data in sends.items():
+        s = socket.create_connection(("127.0.0.1", D.port), timeout=2)
+        try:
+            s.sendall(data)
+            s.shutdown(socket.SHUT_WR)
+            t0 = time.time()
+            try:
+                while s.recv(65536):
+                    pass
+            except socket.timeout:
+                return "%s: no FIN from the daemon within 2 s" % name
+            except ConnectionResetError:
+                pass
+            if time.time() - t0 > 2:
+                return "%s: closed only after %.1f s" % (name, time.time() - t0)
+        finally:
+            s.close()
+    return None
+
+
+def large_head_below_the_limit():
+    """A 15 KB head is served (the 16 KiB limit does not reject less)."""
+    s, h, b = exchange(raw_request("GET", "/v1/jobs?limit=1", headers=[("X-Pad", "p" * 15000)]))
+    return None if s == 200 else "a 15 KB head answered %s" % s
+
+
 def idle_connection_closed():
     s = socket.create_connection(("127.0.0.1", D.port), timeout=40)
     t0 = time.time()
     try:
-        s.send(b"GET /v1/jobs HTTP/1.1\r\nHost")
+        s.sendall(b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n")
+        r = http.client.HTTPResponse(s, method="GET")
+        r.begin()
+        r.read()
         try:
-            r = s.recv(100)
+            rest = s.recv(100)
         except socket.timeout:
-            return "an idle connection was still open after 40 s"
+            return "an idle kept-alive connection was still open after 40 s"
         took = time.time() - t0
-        return None if r == b"" and took < 40 else "idle: %r after %.0f s" % (r, took)
+        return None if rest == b"" and took < 40 else "idle: %r after %.0f s" % (rest, took)
     finally:
         s.close()
 
@@ -379,10 +507,15 @@ def main():
         extra = [("slow-loris: 32 slow connections do not block others",
                   slowloris_case_concurrent, None),
                  ("slow-loris: trickling headers are closed by the header deadline",
-                  byte_per_second_closed, None)]
-        if SLOW:
-            extra += [("slow-loris: an idle connection is closed by the timeout",
-                       idle_connection_closed, None)]
+                  byte_per_second_closed, None),
+                 ("a head that stops half way gets 408", half_head_gets_408, None),
+                 ("a silent connection is closed", silent_connection_closed, None),
+                 ("pipelined and kept-alive requests are served", pipelined_and_kept_alive,
+                  None),
+                 ("a 15 KB head is served", large_head_below_the_limit, None),
+                 ("half-closed connections are closed after the answer",
+                  half_closed_connections_are_closed, None),
+                 ("an idle kept-alive connection is closed", idle_connection_closed, None)]
         runs = [(c.name, c.run, c.known) for c in all_cases] + extra
         only = sys.argv[1:]
         for name, fn, known in runs:

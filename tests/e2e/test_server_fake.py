@@ -129,7 +129,7 @@ def test_body_too_large_is_413():
           r.status)
     check(json.loads(r.read())["status"] == 413)
     conn.close()
-    # chunked: no Content-Length, the cap is found while reading
+    # chunked: refused before the body is read (411), see server/http.c
     conn = http.client.HTTPConnection("127.0.0.1", D.port, timeout=10)
     conn.putrequest("POST", "/v1/jobs")
     conn.putheader("Authorization", "Bearer " + TOKEN)
@@ -149,7 +149,7 @@ def test_body_too_large_is_413():
     except (ConnectionResetError, http.client.RemoteDisconnected):
         status = "closed"
     conn.close()
-    check(status == 413, status)
+    check(status == 411, status)
 
 
 def test_wrong_content_type_is_415():

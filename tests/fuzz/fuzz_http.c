@@ -11,7 +11,8 @@
  * Each input is sent as raw bytes on a fresh loopback connection, the
  * write side is shut, and the answer is read to EOF.  Failures (abort):
  * a sanitizer report in any daemon thread; an answer that does not start
- * with "HTTP/1."; a 5xx other than 501/503/505; /healthz not 200 afterwards
+ * with "HTTP/1."; a 5xx other than 501/503/505; an error answer to the
+ * first request that is not a problem document; /healthz not 200 afterwards
  * (checked every 16 inputs and at the end).
  */
 #define _GNU_SOURCE   /* memmem */
@@ -177,6 +178,20 @@ static ssize_t exchange(const char *in, size_t n, char *buf, size_t cap)
     return (ssize_t)got;
 }
 
+/* 1 when the first answer's head has Content-Type application/problem+json. */
+static int first_answer_is_problem(const char *buf)
+{
+    const char *end = strstr(buf, "\r\n\r\n");
+    for (const char *p = buf; end != NULL && p < end; p++)
+        if ((p == buf || p[-1] == '\n') && strncasecmp(p, "Content-Type:", 13) == 0) {
+            p += 13;
+            while (*p == ' ')
+                p++;
+            return strncasecmp(p, "application/problem+json", 24) == 0;
+        }
+    return 0;
+}
+
 static void check_health(void)
 {
     static const char req[] = "GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n";
@@ -208,6 +223,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     if (m > 0 && strncmp(buf, "HTTP/1.", 7) != 0)
         die("the answer is not HTTP", in, size, buf, (size_t)m);
+    /* The first request passed the gate (server/gate.h): an error answer
+     * to it is a problem document, never libmicrohttpd's HTML page. */
+    if (m > 12 && atoi(buf + 9) >= 400 && !first_answer_is_problem(buf))
+        die("an error answer that is not application/problem+json", in, size, buf,
+            (size_t)m);
     if (++runs % 16 == 0)
         check_health();
     return 0;
