@@ -49,6 +49,7 @@ struct gate {
     unsigned conn_limit;
     gate_conn conns[GATE_PENDING_MAX];
     size_t nconns;
+    int64_t accept_paused_until_ms;   /* out of descriptors: srv_mono_ms() */
     struct pollfd fds[GATE_PENDING_MAX + 2];
     char buf[SRV_HEAD_MAX + 1];
 };
@@ -189,8 +190,12 @@ static void accept_new(gate *g)
         c->fd = accept4(g->listen_fd, (struct sockaddr *)&c->addr, &c->addr_len,
                         SOCK_NONBLOCK | SOCK_CLOEXEC);
         if (c->fd < 0) {
-            if (errno == EMFILE || errno == ENFILE || errno == ENOBUFS || errno == ENOMEM)
-                srv_log(SRV_LOG_WARN, "http: accept: %s", strerror(errno));
+            if (errno == EMFILE || errno == ENFILE || errno == ENOBUFS || errno == ENOMEM) {
+                /* the listening socket stays readable: without a pause the
+                 * loop would spin until a descriptor is freed */
+                srv_log(SRV_LOG_WARN, "http: accept: %s; pausing 100 ms", strerror(errno));
+                g->accept_paused_until_ms = srv_mono_ms() + 100;
+            }
             return;   /* EAGAIN: none left; the others are the client's */
         }
         c->state = GATE_HEAD;
@@ -218,10 +223,13 @@ static void *gate_main(void *arg)
     gate *g = arg;
     for (;;) {
         int64_t now = srv_mono_ms(), next = -1;
+        int accepting = g->nconns < GATE_PENDING_MAX && now >= g->accept_paused_until_ms;
+        if (!accepting && g->nconns < GATE_PENDING_MAX)
+            next = g->accept_paused_until_ms;
         nfds_t nfds = 0;
         g->fds[nfds++] = (struct pollfd){.fd = g->wake[0], .events = POLLIN};
-        g->fds[nfds++] = (struct pollfd){
-            .fd = g->nconns < GATE_PENDING_MAX ? g->listen_fd : -1, .events = POLLIN};
+        g->fds[nfds++] = (struct pollfd){.fd = accepting ? g->listen_fd : -1,
+                                         .events = POLLIN};
         for (size_t i = 0; i < g->nconns; i++) {
             g->fds[nfds++] = (struct pollfd){.fd = g->conns[i].fd,
                                              .events = POLLIN | POLLRDHUP};

@@ -184,9 +184,58 @@ def test_drain_answers_503_with_retry_after():
         d.close()
 
 
+def cpu_seconds(pid):
+    f = open("/proc/%d/stat" % pid).read().rsplit(")", 1)[1].split()
+    return (int(f[11]) + int(f[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def test_out_of_descriptors_pauses_and_recovers():
+    """With its descriptors used up, rotord neither spins on the readable
+    listening socket (server/gate.c pauses accept) nor stops serving once
+    they are free again."""
+    import resource
+    import socket
+    d = Daemon(ROTORD, args=["--workers", "1"], token=TOKEN).start()
+    held = []
+    try:
+        nfd = len(os.listdir("/proc/%d/fd" % d.proc.pid))
+        resource.prlimit(d.proc.pid, resource.RLIMIT_NOFILE, (nfd + 24, nfd + 24))
+        one = b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n"
+        for _ in range(40):   # kept alive: each holds one or two of rotord's descriptors
+            c = socket.create_connection(("127.0.0.1", d.port), timeout=5)
+            c.sendall(one)
+            held.append(c)
+        time.sleep(1)
+        cpu0 = cpu_seconds(d.proc.pid)
+        time.sleep(2)
+        used = cpu_seconds(d.proc.pid) - cpu0
+        check(used < 0.5, "rotord used %.2f s of CPU in 2 s while out of descriptors" % used)
+        check(any("pausing" in line for line in d.lines), "no accept pause was logged")
+        for c in held:
+            c.close()
+        held = []
+        t0 = time.time()
+        s = None
+        while time.time() - t0 < 10:
+            try:
+                s, h, b = d.http("GET", "/healthz", timeout=2)
+                if s == 200:
+                    break
+            except OSError:
+                pass
+            time.sleep(0.2)
+        check(s == 200, "/healthz answered %s after the descriptors were freed" % s)
+        print("overload: out of descriptors: %.2f s CPU in 2 s, then served" % used)
+    finally:
+        for c in held:
+            c.close()
+        d.close()
+
+
 TESTS = [test_post_flood_gets_429_with_retry_after,
          test_one_mib_bodies_from_64_clients_keep_rss_bounded,
-         test_drain_answers_503_with_retry_after]
+         test_drain_answers_503_with_retry_after,
+         test_out_of_descriptors_pauses_and_recovers]
 
 
 def main():
