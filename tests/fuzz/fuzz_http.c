@@ -141,8 +141,17 @@ static ssize_t exchange(const char *in, size_t n, char *buf, size_t cap)
     sa.sin_family = AF_INET;
     sa.sin_port = htons((uint16_t)port);
     sa.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    if (connect(s, (struct sockaddr *)&sa, sizeof sa) != 0)
-        die("connect to the in-process daemon failed", in, n, "", 0);
+    /* Closed with a reset (below), so neither side keeps the 4-tuple in
+     * TIME-WAIT: at thousands of inputs a second the 28k ephemeral ports
+     * would otherwise run out within the minute. */
+    struct linger abort_close = {1, 0};
+    setsockopt(s, SOL_SOCKET, SO_LINGER, &abort_close, sizeof abort_close);
+    int tries = 0;
+    while (connect(s, (struct sockaddr *)&sa, sizeof sa) != 0) {
+        if (errno != EADDRNOTAVAIL || ++tries > 200)
+            die("connect to the in-process daemon failed", in, n, "", 0);
+        usleep(10 * 1000);   /* ports still in TIME-WAIT from earlier closes */
+    }
     size_t off = 0;
     while (off < n) {
         ssize_t w = send(s, in + off, n - off, MSG_NOSIGNAL);
