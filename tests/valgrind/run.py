@@ -12,6 +12,7 @@ Usage: python3 tests/valgrind/run.py [BUILD_DIR]
 import json
 import os
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
@@ -93,6 +94,28 @@ def daemon_session():
             s, h, b = d.http("GET", path, timeout=60)
             if s != 200:
                 problems.append("%s %d" % (path, s))
+        # the connection gate (server/gate.c): heads it answers itself, one
+        # left half way (closed by the client), a chunked body (411)
+        for raw, want in ((b"GET /v1/jobs HTTP/1.1\r\nHost: x\r\nnocolon\r\n\r\n", b" 400 "),
+                          (b"GET / HTTP/1.1\r\nX-Big: " + b"x" * 20000 + b"\r\n\r\n", b" 431 "),
+                          (b"GET / HTTP/2.0\r\n\r\n", b" 505 "),
+                          (b"POST /v1/validate HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer "
+                           b"vg-token-1\r\nContent-Type: application/json\r\n"
+                           b"Transfer-Encoding: chunked\r\n\r\n2\r\n{}\r\n0\r\n\r\n", b" 411 "),
+                          (b"GET /v1/jobs HTTP/1.1\r\nHo", b"")):
+            c = socket.create_connection(("127.0.0.1", d.port), timeout=60)
+            c.sendall(raw)
+            c.shutdown(socket.SHUT_WR)
+            got = b""
+            while True:
+                part = c.recv(65536)
+                if not part:
+                    break
+                got += part
+            c.close()
+            if want not in got.split(b"\r\n", 1)[0] + b" " or \
+                    (want and b"application/problem+json" not in got):
+                problems.append("gate: %r answered %r" % (raw[:30], got[:60]))
         fail = d.submit(DIVERGE)
         if d.wait_status(fail["id"], timeout=300)["status"] != "failed":
             problems.append("diverging job did not fail")
@@ -103,7 +126,8 @@ def daemon_session():
         d.kill()
         rc = d.proc.returncode if d.proc else -1
     ok = rc == 0 and not problems
-    record("rotord session (submit, result, SSE, 400, validate, metrics, failed job, SIGTERM)",
+    record("rotord session (submit, result, SSE, 400, validate, metrics, bad heads, "
+           "failed job, SIGTERM)",
            ok, "exit %s, %.1f s%s" % (rc, time.time() - t0,
                                       "; " + ", ".join(problems) if problems else ""))
     if not ok:
