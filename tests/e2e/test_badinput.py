@@ -387,19 +387,24 @@ def half_head_gets_408():
         s.close()
 
 
-def silent_connection_closed():
-    """A connection that sends nothing is closed at the deadline, unanswered."""
-    s = socket.create_connection(("127.0.0.1", D.port), timeout=20)
-    t0 = time.time()
+def closed_unanswered(s, t0, within, what):
+    """None when the daemon closes s, sending nothing more, within `within`
+    seconds of t0; else the reason.  Closes s."""
     try:
         try:
             r = s.recv(100)
         except socket.timeout:
-            return "a silent connection was still open after 20 s"
+            return "%s was still open after %.0f s" % (what, time.time() - t0)
         took = time.time() - t0
-        return None if r == b"" and took < 8 else "silent: %r after %.0f s" % (r, took)
+        return None if r == b"" and took < within else "%s: %r after %.0f s" % (what, r, took)
     finally:
         s.close()
+
+
+def silent_connection_closed():
+    """A connection that sends nothing is closed at the deadline, unanswered."""
+    s = socket.create_connection(("127.0.0.1", D.port), timeout=20)
+    return closed_unanswered(s, time.time(), 8, "a silent connection")
 
 
 def pipelined_and_kept_alive():
@@ -464,21 +469,15 @@ def large_head_below_the_limit():
 
 
 def idle_connection_closed():
+    """A kept-alive connection left idle after its answer is closed at the
+    deadline (server/conn_guard.c)."""
     s = socket.create_connection(("127.0.0.1", D.port), timeout=40)
     t0 = time.time()
-    try:
-        s.sendall(b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n")
-        r = http.client.HTTPResponse(s, method="GET")
-        r.begin()
-        r.read()
-        try:
-            rest = s.recv(100)
-        except socket.timeout:
-            return "an idle kept-alive connection was still open after 40 s"
-        took = time.time() - t0
-        return None if rest == b"" and took < 40 else "idle: %r after %.0f s" % (rest, took)
-    finally:
-        s.close()
+    s.sendall(b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n")
+    r = http.client.HTTPResponse(s, method="GET")
+    r.begin()
+    r.read()
+    return closed_unanswered(s, t0, 40, "an idle kept-alive connection")
 
 
 def byte_per_second_closed():
