@@ -269,6 +269,12 @@ struct MHD_Daemon *srv_http_start(srv_app *app, const char *listen, int threads,
     struct sockaddr_in sa4;
     struct sockaddr_in6 sa6;
     struct sockaddr *sa;
+    /* poll, not epoll (MHD_USE_AUTO's pick): under edge-triggered epoll a
+     * client that half-closed before the socket was handed over, or with
+     * its body, was never seen to end and sat in CLOSE-WAIT until the idle
+     * timeout (docs/reliability.md R8).  The gate (gate.h) owns the
+     * listening socket, so the daemon gets connections through
+     * MHD_add_connection, which needs MHD_USE_ITC. */
     unsigned flags = MHD_USE_POLL | MHD_USE_INTERNAL_POLLING_THREAD |
                      MHD_ALLOW_SUSPEND_RESUME | MHD_USE_ERROR_LOG |
                      MHD_USE_NO_LISTEN_SOCKET | MHD_USE_ITC;
