@@ -269,19 +269,22 @@ static void bifurcation_section(builder *b, json_t *doc, const api_job *job, jso
 {
     const rotor_sweep *sw = job->sweep;
     int n = rotor_sweep_task_count(sw);
-    json_t *o = new_object(b), *vals = new_array(b), *pts = new_array(b), *reg = new_array(b),
-           *per = new_array(b), *p2p = new_array(b);
+    json_t *o = new_object(b);
     set(b, doc, "bifurcation", o);
-    if (b->bad) {
-        json_decref(vals);
-        json_decref(pts);
-        json_decref(reg);
-        json_decref(per);
-        json_decref(p2p);
+    if (b->bad)
         return;
-    }
     set(b, o, "param", json_string(job->req.param_name));
     set(b, o, "dof", json_string(job->req.dof_name));
+    json_t *vals = new_array(b), *pts = new_array(b), *reg = new_array(b), *per = new_array(b),
+           *p2p = new_array(b);
+    /* o owns them from here on (set marks b bad for a NULL one) */
+    set(b, o, "values", vals);
+    set(b, o, "points", pts);
+    set(b, o, "regime", reg);
+    set(b, o, "period", per);
+    set(b, o, "p2p", p2p);
+    if (b->bad)
+        return;
     for (int i = 0; i < n; i++) {
         const rotor_point_result *r = rotor_sweep_result(sw, i);
         double v = rotor_sweep_value(sw, i);
@@ -300,11 +303,6 @@ static void bifurcation_section(builder *b, json_t *doc, const api_job *job, jso
         append(b, per, json_integer(r->period));
         append(b, p2p, num(b, r->p2p, "bifurcation.p2p"));
     }
-    set(b, o, "values", vals);
-    set(b, o, "points", pts);
-    set(b, o, "regime", reg);
-    set(b, o, "period", per);
-    set(b, o, "p2p", p2p);
     set(b, o, "failures", json_incref(failures));
 }
 
@@ -312,16 +310,18 @@ static void waterfall_section(builder *b, json_t *doc, const api_job *job, json_
 {
     const rotor_sweep *sw = job->sweep;
     int n = rotor_sweep_task_count(sw), n_order = -1;
-    json_t *o = new_object(b), *vals = new_array(b), *ord = new_array(b), *amp = new_array(b);
+    json_t *o = new_object(b);
     set(b, doc, "waterfall", o);
-    if (b->bad) {
-        json_decref(vals);
-        json_decref(ord);
-        json_decref(amp);
+    if (b->bad)
         return;
-    }
     set(b, o, "param", json_string(job->req.param_name));
     set(b, o, "dof", json_string(job->req.dof_name));
+    json_t *vals = new_array(b), *ord = new_array(b), *amp = new_array(b);
+    set(b, o, "values", vals);   /* o owns them from here on */
+    set(b, o, "order", ord);
+    set(b, o, job->req.dof_comp ? "amp_y" : "amp_x", amp);
+    if (b->bad)
+        return;
     for (int i = 0; i < n; i++) {
         const rotor_point_result *r = rotor_sweep_result(sw, i);
         double v = rotor_sweep_value(sw, i);
@@ -340,9 +340,6 @@ static void waterfall_section(builder *b, json_t *doc, const api_job *job, json_
         }
         append(b, amp, num_array(b, r->amp, r->amp ? r->n_bins : 0, 1, "waterfall.amp"));
     }
-    set(b, o, "values", vals);
-    set(b, o, "order", ord);
-    set(b, o, job->req.dof_comp ? "amp_y" : "amp_x", amp);
     set(b, o, "failures", json_incref(failures));
 }
 
@@ -366,39 +363,44 @@ static void campbell_section(builder *b, json_t *doc, const api_job *job, json_t
         return;
     }
     int n = c.n_speeds;
-    json_t *o = new_object(b), *modes = new_array(b), *crit = new_array(b),
-           *cross = new_array(b);
+    json_t *o = new_object(b);
     set(b, doc, "campbell", o);
+    if (b->bad)
+        goto done;
     set(b, o, "speeds", num_array(b, c.speeds, n, 1, "campbell.speeds"));
+    json_t *modes = new_array(b), *crit = new_array(b), *cross = new_array(b);
+    set(b, o, "modes", modes);   /* o owns them from here on */
+    set(b, o, "critical_speeds", crit);
+    set(b, o, "crossings", cross);
+    set(b, o, "failures", json_incref(failures));
+    if (b->bad)
+        goto done;
     for (int k = 0; k < c.n_branches; k++) {
-        json_t *md = new_object(b), *f = new_array(b), *z = new_array(b), *w = new_array(b);
+        json_t *md = new_object(b);
+        append(b, modes, md);
+        if (!md)
+            break;
+        json_t *f = new_array(b), *z = new_array(b), *w = new_array(b);
+        set(b, md, "freq", f);
+        set(b, md, "zeta", z);
+        set(b, md, "whirl_index", w);
+        set(b, md, "whirl", json_string(c.forward[k] ? "forward" : "backward"));
         for (int i = 0; f && z && w && i < n; i++) {
             size_t cell = (size_t)k * (size_t)n + (size_t)i;
             append(b, f, num_or_null(b, c.freq[cell], "campbell.modes"));
             append(b, z, num_or_null(b, c.zeta[cell], "campbell.modes"));
             append(b, w, num_or_null(b, c.whirl[cell], "campbell.modes"));
         }
-        if (md) {
-            set(b, md, "freq", f);
-            set(b, md, "zeta", z);
-            set(b, md, "whirl_index", w);
-            set(b, md, "whirl", json_string(c.forward[k] ? "forward" : "backward"));
-        } else {
-            json_decref(f);
-            json_decref(z);
-            json_decref(w);
-        }
-        append(b, modes, md);
     }
     for (int i = 0; i < c.n_crossings; i++) {
         json_t *x = new_object(b);
+        append(b, cross, x);
         if (!x)
             break;
         set(b, x, "speed", num(b, c.crossings[i].speed, "campbell.crossings"));
         set(b, x, "mode", json_integer(c.crossings[i].branch));
         set(b, x, "whirl_index", num(b, c.crossings[i].whirl, "campbell.crossings"));
         set(b, x, "whirl", json_string(c.crossings[i].forward ? "forward" : "backward"));
-        append(b, cross, x);
     }
     for (int i = 0; i < c.n_critical; i++)
         append(b, crit, num(b, c.critical[i], "campbell.critical_speeds"));
@@ -407,16 +409,7 @@ static void campbell_section(builder *b, json_t *doc, const api_job *job, json_t
         if (r->status != ROTOR_OK)
             append(b, failures, failure_entry(b, i, rotor_sweep_value(sw, i), &r->error));
     }
-    if (o) {
-        set(b, o, "modes", modes);
-        set(b, o, "critical_speeds", crit);
-        set(b, o, "crossings", cross);
-        set(b, o, "failures", json_incref(failures));
-    } else {
-        json_decref(modes);
-        json_decref(crit);
-        json_decref(cross);
-    }
+done:
     rotor_campbell_free(&c);
 }
 

@@ -22,8 +22,6 @@
 
 void openblas_set_num_threads(int);
 
-#define EXIT_BAD_REQUEST 2
-#define EXIT_RUN_FAILED 1
 
 static void usage(void)
 {
@@ -172,26 +170,9 @@ static int cmd_run(int argc, char **argv)
     api_job *job = load_job(in, &code);
     if (!job)
         return code;
-    char *result = NULL, *problem = NULL;
     double t0 = now_s();
     api_status st = run_tasks(job, threads > 0 ? (int)threads : 1);
-    if (st == API_OK || st == API_EFAILED)   /* a failed run has its problem */
-        st = api_job_result(job, now_s() - t0, &result, &problem);
-    if (st == API_OK) {
-        if (textio_write(out, result) != 0) {
-            fprintf(stderr, "rotor: cannot write %s: %s\n", out ? out : "stdout",
-                    strerror(errno));
-            code = EXIT_RUN_FAILED;
-        }
-    } else {
-        if (!problem)
-            problem = api_problem(500, "Run failed",
-                                  st == API_ECANCELLED ? "cancelled" : "out of memory");
-        code = textio_problem(problem, EXIT_RUN_FAILED);
-        problem = NULL;
-    }
-    free(result);
-    free(problem);
+    code = textio_job_result("rotor", job, st, now_s() - t0, out);
     api_job_free(job);
     return code;
 }

@@ -1,6 +1,7 @@
 /* cli/textio.c - see cli/textio.h. */
 #include "cli/textio.h"
 
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -54,5 +55,28 @@ int textio_problem(char *problem, int code)
 {
     fprintf(stderr, "%s\n", problem ? problem : "{\"title\":\"out of memory\"}");
     free(problem);
+    return code;
+}
+
+int textio_job_result(const char *prog, api_job *job, api_status st, double wall_s,
+                      const char *out)
+{
+    char *result = NULL, *problem = NULL;
+    int code = 0;
+    if (st == API_OK || st == API_EFAILED)   /* a failed run has its problem */
+        st = api_job_result(job, wall_s, &result, &problem);
+    if (st == API_OK) {
+        if (textio_write(out, result) != 0) {
+            fprintf(stderr, "%s: cannot write %s: %s\n", prog, out ? out : "stdout",
+                    strerror(errno));
+            code = EXIT_RUN_FAILED;
+        }
+    } else {
+        if (!problem)
+            problem = api_problem(500, "Run failed",
+                                  st == API_ECANCELLED ? "cancelled" : "out of memory");
+        code = textio_problem(problem, EXIT_RUN_FAILED);
+    }
+    free(result);
     return code;
 }

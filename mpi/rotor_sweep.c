@@ -40,8 +40,6 @@
 
 void openblas_set_num_threads(int);
 
-#define EXIT_BAD_REQUEST 2
-#define EXIT_RUN_FAILED 1
 
 #define TAG_READY 1   /* worker -> 0: header (task, status) [+ blob] */
 #define TAG_TASK 2    /* 0 -> worker: task index, -1 = stop */
@@ -470,7 +468,6 @@ static int run(int argc, char **argv, int size, int funneled)
         return code;
     }
     progress pg = {isatty(2) ? 1 : show_lines ? 2 : 0, -1, -1, api_job_analysis(job)};
-    char *result = NULL;
     int *per_rank = verbose ? calloc((size_t)size, sizeof *per_rank) : NULL;
     double t0 = now_s();
     st = parallel ? run_master(job, size, funneled, &pg, per_rank) : run_alone(job, &pg);
@@ -485,26 +482,11 @@ static int run(int argc, char **argv, int size, int funneled)
         fputc('\n', stderr);
     }
     free(per_rank);
-    if (st == API_OK || st == API_EFAILED)   /* a failed run has its problem */
-        st = api_job_result(job, wall, &result, &problem);
-    if (st == API_OK) {
-        if (textio_write(out, result) != 0) {
-            fprintf(stderr, "rotor-sweep: cannot write %s: %s\n", out ? out : "stdout",
-                    strerror(errno));
-            code = EXIT_RUN_FAILED;
-        } else if (tasks_out && api_job_task_portable(job, 0) && write_tasks(tasks_out, job) != 0) {
-            fprintf(stderr, "rotor-sweep: cannot write %s: %s\n", tasks_out, strerror(errno));
-            code = EXIT_RUN_FAILED;
-        }
-    } else {
-        if (!problem)
-            problem = api_problem(500, "Run failed",
-                                  st == API_ECANCELLED ? "cancelled" : "out of memory");
-        code = textio_problem(problem, EXIT_RUN_FAILED);
-        problem = NULL;
+    code = textio_job_result("rotor-sweep", job, st, wall, out);
+    if (code == 0 && tasks_out && api_job_task_portable(job, 0) && write_tasks(tasks_out, job) != 0) {
+        fprintf(stderr, "rotor-sweep: cannot write %s: %s\n", tasks_out, strerror(errno));
+        code = EXIT_RUN_FAILED;
     }
-    free(result);
-    free(problem);
     api_job_free(job);
     return code;
 }
