@@ -39,18 +39,26 @@ void api_range_text(api_range r, char *buf, size_t n)
                  r.hi_open ? ')' : ']');
 }
 
+/* obj's member key (NULL when absent, recorded as an error when required),
+ * its JSON pointer written to ptr. */
+static const json_t *member(const json_t *obj, const char *key, const char *base, int required,
+                            char ptr[API_PTR_LEN], api_errors *e)
+{
+    const json_t *v = obj ? json_object_get(obj, key) : NULL;
+    api_ptr_key(ptr, base, key);
+    if (!v && required)
+        api_errors_add(e, ptr, "required");
+    return v;
+}
+
 int api_get_real(const json_t *obj, const char *key, const char *base, int required, double def,
                  api_range r, double *out, api_errors *e)
 {
     char ptr[API_PTR_LEN], text[96];
-    const json_t *v = obj ? json_object_get(obj, key) : NULL;
+    const json_t *v = member(obj, key, base, required, ptr, e);
     *out = def;
-    api_ptr_key(ptr, base, key);
-    if (!v) {
-        if (required)
-            api_errors_add(e, ptr, "required");
+    if (!v)
         return !required;
-    }
     if (!json_is_number(v) || !api_range_ok(r, json_number_value(v))) {
         api_range_text(r, text, sizeof text);
         api_errors_add(e, ptr, "must be %s", text);
@@ -64,14 +72,10 @@ int api_get_int(const json_t *obj, const char *key, const char *base, int requir
                 int lo, int hi, int *out, api_errors *e)
 {
     char ptr[API_PTR_LEN];
-    const json_t *v = obj ? json_object_get(obj, key) : NULL;
+    const json_t *v = member(obj, key, base, required, ptr, e);
     *out = def;
-    api_ptr_key(ptr, base, key);
-    if (!v) {
-        if (required)
-            api_errors_add(e, ptr, "required");
+    if (!v)
         return !required;
-    }
     /* 256.0 is the integer 256: JSON does not distinguish, clients may not */
     double d = json_is_number(v) ? json_number_value(v) : NAN;
     if (!isfinite(d) || d != floor(d) || d < lo || d > hi) {
@@ -114,14 +118,10 @@ int api_get_enum(const json_t *obj, const char *key, const char *base, int requi
                  const char *const names[], int *out, api_errors *e)
 {
     char ptr[API_PTR_LEN], text[200];
-    const json_t *v = obj ? json_object_get(obj, key) : NULL;
+    const json_t *v = member(obj, key, base, required, ptr, e);
     *out = def;
-    api_ptr_key(ptr, base, key);
-    if (!v) {
-        if (required)
-            api_errors_add(e, ptr, "required");
+    if (!v)
         return !required;
-    }
     int i = json_is_string(v) ? api_name_in(json_string_value(v), names) : -1;
     if (i < 0) {
         size_t n = 0;
@@ -135,15 +135,12 @@ int api_get_enum(const json_t *obj, const char *key, const char *base, int requi
     return 1;
 }
 
-const json_t *api_get_object(const json_t *obj, const char *key, const char *base,
+const json_t *api_get_object(const json_t *obj, const char *key, const char *base, int required,
                              api_errors *e)
 {
     char ptr[API_PTR_LEN];
-    const json_t *v = obj ? json_object_get(obj, key) : NULL;
-    if (!v)
-        return NULL;
-    if (!json_is_object(v)) {
-        api_ptr_key(ptr, base, key);
+    const json_t *v = member(obj, key, base, required, ptr, e);
+    if (v && !json_is_object(v)) {
         api_errors_add(e, ptr, "must be an object");
         return NULL;
     }

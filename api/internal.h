@@ -76,9 +76,9 @@ int api_get_bool(const json_t *obj, const char *key, const char *base, int def, 
 /* names is NULL-terminated; *out is the index of the match. */
 int api_get_enum(const json_t *obj, const char *key, const char *base, int required, int def,
                  const char *const names[], int *out, api_errors *e);
-/* Member obj[key] that must be an object if present: NULL if absent or bad
- * (bad reported). */
-const json_t *api_get_object(const json_t *obj, const char *key, const char *base,
+/* Member obj[key] that must be an object: NULL if absent (reported when
+ * required) or bad (reported). */
+const json_t *api_get_object(const json_t *obj, const char *key, const char *base, int required,
                              api_errors *e);
 /* Every member of obj not in allowed (NULL-terminated) is "unknown field". */
 void api_check_members(const json_t *obj, const char *base, const char *const allowed[],

@@ -229,12 +229,9 @@ static int name_ok(const char *s)
 
 static void parse_shaft(const json_t *mj, rotor_model *m, api_errors *e)
 {
-    const json_t *shaft = api_get_object(mj, "shaft", "/model", e);
-    if (!shaft) {
-        if (!json_object_get(mj, "shaft"))
-            api_errors_add(e, "/model/shaft", "required");
+    const json_t *shaft = api_get_object(mj, "shaft", "/model", 1, e);
+    if (!shaft)
         return;
-    }
     api_check_members(shaft, "/model/shaft", SHAFT_KEYS, e);
     api_get_real(shaft, "E", "/model/shaft", 1, 0, API_POS, &m->E, e);
     api_get_real(shaft, "rho", "/model/shaft", 1, 0, API_POS, &m->rho, e);
@@ -273,7 +270,7 @@ static void parse_shaft(const json_t *mj, rotor_model *m, api_errors *e)
 static void parse_rub(const json_t *disk, const char *base, rotor_disk *k, api_errors *e)
 {
     char rb[API_PTR_LEN], ptr[API_PTR_LEN];
-    const json_t *rub = api_get_object(disk, "rub", base, e);
+    const json_t *rub = api_get_object(disk, "rub", base, 0, e);
     api_ptr_key(rb, base, "rub");
     k->stator = ROTOR_STATOR_REST;
     if (!rub)
@@ -304,7 +301,7 @@ static void parse_rub(const json_t *disk, const char *base, rotor_disk *k, api_e
 
 static void parse_disks(const json_t *mj, int n_nodes, rotor_model *m, api_errors *e)
 {
-    const json_t *disks = api_get_object(mj, "disks", "/model", e);
+    const json_t *disks = api_get_object(mj, "disks", "/model", 0, e);
     if (!disks)
         return;   /* absent: a rotor without disks */
     if (json_object_size(disks) > ROTOR_MAX_DISKS) {
@@ -375,12 +372,9 @@ static void check_bearing_members(const json_t *bj, const json_t *pj, const char
 static void parse_bearings(const json_t *mj, const json_t *patch, int n_nodes, rotor_model *m,
                            api_errors *e)
 {
-    const json_t *bearings = api_get_object(mj, "bearings", "/model", e);
-    if (!bearings) {
-        if (!json_object_get(mj, "bearings"))
-            api_errors_add(e, "/model/bearings", "required");
+    const json_t *bearings = api_get_object(mj, "bearings", "/model", 1, e);
+    if (!bearings)
         return;
-    }
     size_t n = json_object_size(bearings);
     if (n < 1 || n > ROTOR_MAX_BEARINGS) {
         api_errors_add(e, "/model/bearings", "must have 1..%d bearings", ROTOR_MAX_BEARINGS);
@@ -426,12 +420,9 @@ static void parse_bearings(const json_t *mj, const json_t *patch, int n_nodes, r
                 api_errors_add(e, ptr, "must be > r_i");
             }
             api_ptr_key(ring_base, base, "ring");
-            const json_t *ring = api_get_object(bj, "ring", base, e);
-            if (!ring) {
-                if (!json_object_get(bj, "ring"))
-                    api_errors_add(e, ring_base, "required");
+            const json_t *ring = api_get_object(bj, "ring", base, 1, e);
+            if (!ring)
                 continue;
-            }
             api_check_members(ring, ring_base, RING_KEYS, e);
             api_get_real(ring, "m", ring_base, 1, 0, API_POS, &k->ring_m, e);
             api_get_real(ring, "k", ring_base, 1, 0, API_NONNEG, &k->ring_k, e);
@@ -452,12 +443,9 @@ static void parse_bearings(const json_t *mj, const json_t *patch, int n_nodes, r
 
 static void parse_damping(const json_t *mj, rotor_model *m, api_errors *e)
 {
-    const json_t *d = api_get_object(mj, "damping", "/model", e);
-    if (!d) {
-        if (!json_object_get(mj, "damping"))
-            api_errors_add(e, "/model/damping", "required");
+    const json_t *d = api_get_object(mj, "damping", "/model", 1, e);
+    if (!d)
         return;
-    }
     api_check_members(d, "/model/damping", DAMPING_KEYS, e);
     int has_a = json_object_get(d, "alpha") != NULL, has_b = json_object_get(d, "beta") != NULL;
     if (has_a && has_b) {

@@ -330,7 +330,7 @@ static void get_vec3(const json_t *obj, const char *key, const char *base, doubl
 
 static void parse_maneuver(const json_t *doc, rotor_maneuver *mv, api_errors *e)
 {
-    const json_t *mj = api_get_object(doc, "maneuver", "", e);
+    const json_t *mj = api_get_object(doc, "maneuver", "", 0, e);
     api_check_members(mj, "/maneuver", MANEUVER_KEYS, e);
     api_get_real(mj, "v", "/maneuver", 0, 200.0, API_POS, &mv->v, e);
     api_get_int(mj, "sense", "/maneuver", 0, 1, -1, 1, &mv->sense, e);
@@ -338,7 +338,7 @@ static void parse_maneuver(const json_t *doc, rotor_maneuver *mv, api_errors *e)
         api_errors_add(e, "/maneuver/sense", "must be 1 or -1");
         mv->sense = 1;
     }
-    const json_t *cj = api_get_object(mj, "custom", "/maneuver", e);
+    const json_t *cj = api_get_object(mj, "custom", "/maneuver", 0, e);
     api_check_members(cj, "/maneuver/custom", CUSTOM_KEYS, e);
     get_vec3(cj, "omega", "/maneuver/custom", mv->omega, e);
     get_vec3(cj, "alpha", "/maneuver/custom", mv->alpha, e);
@@ -349,7 +349,7 @@ static void parse_solver(const json_t *doc, rotor_solver *s, api_errors *e)
 {
     static const api_range beta_r = {0.0, 0.5, 1, 0}, gamma_r = {0.5, 1.0, 0, 0},
                            tol_r = {1e-15, 1e-3, 0, 0}, bound_r = {0.0, 1.0, 1, 0};
-    const json_t *sj = api_get_object(doc, "solver", "", e);
+    const json_t *sj = api_get_object(doc, "solver", "", 0, e);
     api_check_members(sj, "/solver", SOLVER_KEYS, e);
     api_get_int(sj, "steps_per_rev", "/solver", 0, 256, 16, 4096, &s->steps_per_rev, e);
     api_get_int(sj, "transient_revs", "/solver", 0, 300, 0, 100000, &s->transient_revs, e);
@@ -363,7 +363,7 @@ static void parse_solver(const json_t *doc, rotor_solver *s, api_errors *e)
 
 static void parse_rub_flags(const json_t *doc, rotor_model *m, int model_ok, api_errors *e)
 {
-    const json_t *rj = api_get_object(doc, "rub", "", e);
+    const json_t *rj = api_get_object(doc, "rub", "", 0, e);
     size_t n;
     const char **keys = api_sorted_keys(rj, &n);
     if (n && !keys) {
@@ -388,7 +388,7 @@ static void parse_rub_flags(const json_t *doc, rotor_model *m, int model_ok, api
 static void parse_output(const json_t *doc, api_request *req, int model_ok, api_errors *e)
 {
     static const api_range order_r = {0.0, 1000.0, 1, 0};
-    const json_t *oj = api_get_object(doc, "output", "", e);
+    const json_t *oj = api_get_object(doc, "output", "", 0, e);
     const rotor_model *m = &req->base.model;
     api_check_members(oj, "/output", OUTPUT_KEYS, e);
     api_get_int(oj, "max_points", "/output", 0, 4096, 16, 1000000, &req->max_points, e);
@@ -462,7 +462,7 @@ static void parse_sweep(const json_t *doc, api_request *req, const json_t *model
             api_errors_add(e, "/sweep", "not allowed for analysis response");
         return;
     }
-    sj = api_get_object(doc, "sweep", "", e);
+    sj = api_get_object(doc, "sweep", "", 0, e);
     if (!sj && json_object_get(doc, "sweep"))
         return;
     api_check_members(sj, "/sweep", SWEEP_KEYS, e);
@@ -777,7 +777,7 @@ json_t *api_request_normalise(const json_t *doc, api_request *req, api_errors *e
     run->unbalance = 1;
 
     /* the model: merge patch onto the preset, then parse with checks */
-    const json_t *patch = api_get_object(doc, "model", "", e);
+    const json_t *patch = api_get_object(doc, "model", "", 0, e);
     paper = malloc(sizeof *paper);
     if (!paper)
         goto oom;
