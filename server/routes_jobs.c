@@ -36,6 +36,22 @@ static enum MHD_Result reply_view_error(srv_req *r, int rc)
     return srv_reply_problem(r, 500, "the job store failed");
 }
 
+/* The job of the request's {id} with the queue's live state: 1, or 0 with
+ * the request answered (404, or 500 when the store fails). */
+static int request_job(srv_req *r, srv_job_view *v, unsigned *version, enum MHD_Result *answered)
+{
+    if (!r->id_ok) {
+        *answered = srv_reply_problem(r, 404, "no such job");
+        return 0;
+    }
+    int rc = job_view(r->app, r->id, v, version);
+    if (rc != STORE_OK) {
+        *answered = reply_view_error(r, rc);
+        return 0;
+    }
+    return 1;
+}
+
 /* 200/202 with the job document, Location, and Retry-After while active. */
 static enum MHD_Result reply_job(srv_req *r, unsigned status, const srv_job_view *v,
                                  int cached, int location)
@@ -195,13 +211,11 @@ static int etag_listed(const char *inm, const char *etag)
 enum MHD_Result srv_route_job_get(srv_req *r)
 {
     srv_app *app = r->app;
-    if (!r->id_ok)
-        return srv_reply_problem(r, 404, "no such job");
     srv_job_view v;
     unsigned version;
-    int rc = job_view(app, r->id, &v, &version);
-    if (rc != STORE_OK)
-        return reply_view_error(r, rc);
+    enum MHD_Result answered;
+    if (!request_job(r, &v, &version, &answered))
+        return answered;
     char *body = srv_job_json(&v, 0);
     if (body == NULL) {
         srv_job_view_clear(&v);
@@ -257,13 +271,11 @@ enum MHD_Result srv_route_job_get(srv_req *r)
 enum MHD_Result srv_route_job_result(srv_req *r)
 {
     srv_app *app = r->app;
-    if (!r->id_ok)
-        return srv_reply_problem(r, 404, "no such job");
     srv_job_view v;
     unsigned version;
-    int rc = job_view(app, r->id, &v, &version);
-    if (rc != STORE_OK)
-        return reply_view_error(r, rc);
+    enum MHD_Result answered;
+    if (!request_job(r, &v, &version, &answered))
+        return answered;
     enum MHD_Result ret;
     if (srv_job_status_active(v.status)) {
         ret = srv_reply_busy(r, 409, RETRY_AFTER_ACTIVE_S, "the job has not finished yet");

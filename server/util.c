@@ -214,6 +214,23 @@ fail:
     return err;
 }
 
+/* Grows b to hold need bytes (doubling from 1 KiB); -1 and b->failed when
+ * out of memory. */
+static int buf_reserve(srv_buf *b, size_t need)
+{
+    size_t cap = b->cap ? b->cap : 1024;
+    while (cap < need)
+        cap *= 2;
+    char *p = realloc(b->p, cap);
+    if (p == NULL) {
+        b->failed = 1;
+        return -1;
+    }
+    b->p = p;
+    b->cap = cap;
+    return 0;
+}
+
 void srv_buf_printf(srv_buf *b, const char *fmt, ...)
 {
     if (b->failed)
@@ -232,17 +249,8 @@ void srv_buf_printf(srv_buf *b, const char *fmt, ...)
             b->len += (size_t)n;
             return;
         }
-        size_t need = b->len + (n > 0 ? (size_t)n : 0) + 1;
-        size_t cap = b->cap ? b->cap * 2 : 1024;
-        while (cap < need)
-            cap *= 2;
-        char *p = realloc(b->p, cap);
-        if (p == NULL) {
-            b->failed = 1;
+        if (buf_reserve(b, b->len + (n > 0 ? (size_t)n : 0) + 1) != 0)
             return;
-        }
-        b->p = p;
-        b->cap = cap;
     }
 }
 
@@ -250,18 +258,8 @@ void srv_buf_append(srv_buf *b, const char *data, size_t n)
 {
     if (b->failed)
         return;
-    if (b->len + n + 1 > b->cap) {
-        size_t cap = b->cap ? b->cap : 1024;
-        while (cap < b->len + n + 1)
-            cap *= 2;
-        char *p = realloc(b->p, cap);
-        if (p == NULL) {
-            b->failed = 1;
-            return;
-        }
-        b->p = p;
-        b->cap = cap;
-    }
+    if (b->len + n + 1 > b->cap && buf_reserve(b, b->len + n + 1) != 0)
+        return;
     memcpy(b->p + b->len, data, n);
     b->len += n;
     b->p[b->len] = '\0';
