@@ -110,16 +110,30 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
 /* 1 when buf holds at least one whole answer: headers and, by
  * Content-Length, the body (an answer without Content-Length, e.g. an SSE
  * stream, is only whole at EOF). */
+/* The value (leading spaces skipped) of header `name` ("Content-Length:")
+ * in the first answer's head, which ends at end; NULL if it has none. */
+static const char *answer_header(const char *buf, const char *end, const char *name)
+{
+    size_t n = strlen(name);
+    for (const char *p = buf; end != NULL && p < end; p++)
+        if ((p == buf || p[-1] == '\n') && strncasecmp(p, name, n) == 0) {
+            p += n;
+            while (*p == ' ')
+                p++;
+            return p;
+        }
+    return NULL;
+}
+
 static int answer_complete(const char *buf, size_t len)
 {
     const char *end = memmem(buf, len, "\r\n\r\n", 4);
     if (end == NULL)
         return 0;
     size_t head = (size_t)(end - buf) + 4;
-    for (const char *p = buf; p < end; p++) {
-        if ((p == buf || p[-1] == '\n') && strncasecmp(p, "Content-Length:", 15) == 0)
-            return len >= head + strtoull(p + 15, NULL, 10);
-    }
+    const char *cl = answer_header(buf, end, "Content-Length:");
+    if (cl != NULL)
+        return len >= head + strtoull(cl, NULL, 10);
     /* 1xx, 204, 304 and HEAD answers have no body */
     return strncmp(buf + 9, "304", 3) == 0 || strncmp(buf + 9, "204", 3) == 0 ||
            buf[9] == '1';
@@ -190,15 +204,8 @@ static ssize_t exchange(const char *in, size_t n, char *buf, size_t cap)
 /* 1 when the first answer's head has Content-Type application/problem+json. */
 static int first_answer_is_problem(const char *buf)
 {
-    const char *end = strstr(buf, "\r\n\r\n");
-    for (const char *p = buf; end != NULL && p < end; p++)
-        if ((p == buf || p[-1] == '\n') && strncasecmp(p, "Content-Type:", 13) == 0) {
-            p += 13;
-            while (*p == ' ')
-                p++;
-            return strncasecmp(p, "application/problem+json", 24) == 0;
-        }
-    return 0;
+    const char *ct = answer_header(buf, strstr(buf, "\r\n\r\n"), "Content-Type:");
+    return ct != NULL && strncasecmp(ct, "application/problem+json", 24) == 0;
 }
 
 static void check_health(void)
