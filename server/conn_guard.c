@@ -40,14 +40,7 @@ static void *watchdog(void *arg)
     conn_guard *g = arg;
     pthread_mutex_lock(&g->lock);
     while (!g->stop) {
-        struct timespec ts;
-        clock_gettime(CLOCK_REALTIME, &ts);
-        ts.tv_nsec += 250 * 1000000L;
-        if (ts.tv_nsec >= 1000000000L) {
-            ts.tv_sec++;
-            ts.tv_nsec -= 1000000000L;
-        }
-        pthread_cond_timedwait(&g->wake, &g->lock, &ts);
+        srv_cond_wait_ms(&g->wake, &g->lock, 250);
         int64_t now = srv_mono_ms();
         for (guard_entry *e = g->head; e != NULL; e = e->next)
             if (e->armed && now > e->deadline_ms) {

@@ -76,14 +76,7 @@ static void *timer_main(void *arg)
     queue *q = arg;
     pthread_mutex_lock(&q->lock);
     while (!q->timer_stop) {
-        struct timespec ts;
-        clock_gettime(CLOCK_REALTIME, &ts);
-        ts.tv_nsec += 50 * 1000000L;
-        if (ts.tv_nsec >= 1000000000L) {
-            ts.tv_sec++;
-            ts.tv_nsec -= 1000000000L;
-        }
-        pthread_cond_timedwait(&q->tick, &q->lock, &ts);
+        srv_cond_wait_ms(&q->tick, &q->lock, 50);
         if (q->waiters != NULL)
             resume_matching(q, NULL, srv_mono_ms(), 0);
     }
@@ -442,14 +435,7 @@ void queue_drain(queue *q, int grace_ms, void (*requeue)(void *, const char *), 
                     __atomic_store_n(&j->cancel, 1, __ATOMIC_RELEASE);
             cancelled = 1;
         }
-        struct timespec ts;
-        clock_gettime(CLOCK_REALTIME, &ts);
-        ts.tv_nsec += 20 * 1000000L;
-        if (ts.tv_nsec >= 1000000000L) {
-            ts.tv_sec++;
-            ts.tv_nsec -= 1000000000L;
-        }
-        pthread_cond_timedwait(&q->idle, &q->lock, &ts);
+        srv_cond_wait_ms(&q->idle, &q->lock, 20);
     }
     q->stopping = 1;
     pthread_cond_broadcast(&q->work);

@@ -7,6 +7,7 @@
 #ifndef SRV_UTIL_H
 #define SRV_UTIL_H
 
+#include <pthread.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -30,6 +31,9 @@ int srv_job_status_active(srv_job_status s);
 /* The reason phrase of an HTTP status rotord answers ("Bad Request"),
  * "Error" for others (RFC 9110 s15). */
 const char *srv_status_reason(unsigned status);
+
+/* pthread_cond_timedwait for at most ms milliseconds (m held). */
+void srv_cond_wait_ms(pthread_cond_t *c, pthread_mutex_t *m, long ms);
 
 int64_t srv_now_ms(void);
 int64_t srv_mono_ms(void);
