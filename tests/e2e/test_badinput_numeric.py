@@ -12,16 +12,13 @@ Stdlib only; prints "N passed, N failed" last.
 """
 import json
 import os
-import subprocess
 import sys
-import tempfile
 import uuid
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
-from harness import BUILD, Daemon, check, run  # noqa: E402
+from harness import BUILD, ROTOR, Daemon, check, rotor_run, run_with_daemon  # noqa: E402
 
 ROTORD = os.path.join(BUILD, "rotord")
-ROTOR = os.path.join(BUILD, "rotor")
 TOKEN = "numeric-" + uuid.uuid4().hex
 D = None
 SOLVER = {"transient_revs": 50, "record_revs": 16, "steps_per_rev": 64}
@@ -36,16 +33,6 @@ def strict_json(b):
     def bad(c):
         raise ValueError("non-finite number %s" % c)
     return json.loads(b, parse_constant=bad)
-
-
-def rotor_run(req):
-    with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
-        json.dump(req, f)
-    try:
-        p = subprocess.run([ROTOR, "run", f.name], capture_output=True, timeout=120)
-    finally:
-        os.unlink(f.name)
-    return p.returncode, p.stdout, p.stderr
 
 
 def failed_job(req, cause):
@@ -112,14 +99,8 @@ TESTS = [test_divergence_fails_with_cause_time_and_speed,
 
 def main():
     global D
-    for p in (ROTORD, ROTOR):
-        if not os.access(p, os.X_OK):
-            return run(TESTS, "%s not built" % p)
-    D = Daemon(ROTORD, args=["--workers", "1"], token=TOKEN).start()
-    try:
-        return run([t for t in TESTS if not sys.argv[1:] or t.__name__ in sys.argv[1:]])
-    finally:
-        D.close()
+    D = Daemon(ROTORD, args=["--workers", "1"], token=TOKEN)
+    return run_with_daemon(TESTS, D, needs=[ROTOR])
 
 
 if __name__ == "__main__":

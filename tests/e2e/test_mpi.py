@@ -12,8 +12,9 @@ import tempfile
 import time
 import traceback
 
-BUILD = os.environ.get("ROTOR_BUILD") or os.path.join(
-    os.path.dirname(os.path.abspath(__file__)), "..", "..", "build")
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
+from harness import BUILD, mpi_sanitizer_env, write_mpi_leak_suppressions  # noqa: E402
+
 ROTOR = os.path.join(BUILD, "rotor")
 SWEEP = os.path.join(BUILD, "rotor-sweep")
 MPIRUN = shutil.which("mpirun")
@@ -31,19 +32,11 @@ ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIR
            OMPI_MCA_btl_vader_single_copy_mechanism="none",
            OMPI_MCA_rmaps_base_oversubscribe="1")
 TMP = tempfile.mkdtemp(prefix="rotor-mpi-test-")
-# Sanitizer builds (make asan): Open MPI's own allocations live until exit;
-# full stacks let LeakSanitizer attribute them to its libraries, which are
-# suppressed, while leaks of ours still fail.  No effect on normal builds.
+# Sanitizer builds (make asan): Open MPI's own leaks are suppressed, ours
+# still fail (harness.mpi_sanitizer_env).  No effect on normal builds.
 SUPP = os.path.join(TMP, "lsan-mpi.supp")
-with open(SUPP, "w") as _f:
-    _f.write("".join("leak:%s\n" % lib for lib in (
-        "libmpi.so", "libopen-pal.so", "libopen-rte.so", "libhwloc.so", "libevent",
-        "libpmix.so", "libudev.so")))
-ENV["ASAN_OPTIONS"] = ":".join(x for x in (os.environ.get("ASAN_OPTIONS"),
-                                           "fast_unwind_on_malloc=0") if x)
-ENV["LSAN_OPTIONS"] = ":".join(x for x in (os.environ.get("LSAN_OPTIONS"),
-                                           "suppressions=" + SUPP, "print_suppressions=0")
-                               if x)
+write_mpi_leak_suppressions(SUPP)
+ENV.update(mpi_sanitizer_env(SUPP))
 WALL = re.compile(r'"wall_s":[^,}]*')
 
 

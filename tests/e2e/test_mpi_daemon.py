@@ -3,20 +3,18 @@ runs as a child `mpirun ... rotor-sweep`; its progress and result flow back
 into the job (the result equals `rotor run`'s), a smaller sweep runs in
 process, and DELETE kills the child.  Skips cleanly without mpirun,
 rotor-sweep or rotord.  Stdlib only; prints "N passed, N failed" last."""
-import json
 import os
 import re
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
-from harness import BUILD, Daemon, check, run  # noqa: E402
+from harness import (BUILD, ROTOR, Daemon, check, mpi_sanitizer_env,  # noqa: E402
+                     rotor_run, run, write_mpi_leak_suppressions)
 
 ROTORD = os.path.join(BUILD, "rotord")
-ROTOR = os.path.join(BUILD, "rotor")
 SWEEP = os.path.join(BUILD, "rotor-sweep")
 MPIRUN = shutil.which("mpirun")
 LAUNCHER = "mpirun -np 2 --oversubscribe --bind-to none --mca btl self,vader"
@@ -33,24 +31,9 @@ ENV = {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
 # Sanitizer builds (make asan): the child rotor-sweep inherits the daemon's
 # environment; suppress only Open MPI's own leaks (as test_mpi.py does).
 SUPP = os.path.join(tempfile.gettempdir(), "rotor-lsan-mpi-%d.supp" % os.getpid())
-ENV["ASAN_OPTIONS"] = ":".join(x for x in (os.environ.get("ASAN_OPTIONS"),
-                                           "fast_unwind_on_malloc=0") if x)
-ENV["LSAN_OPTIONS"] = ":".join(x for x in (os.environ.get("LSAN_OPTIONS"),
-                                           "suppressions=" + SUPP, "print_suppressions=0")
-                               if x)
+ENV.update(mpi_sanitizer_env(SUPP))
 WALL = re.compile(rb'"wall_s":[^,}]*')
 D = None
-
-
-def rotor_run(req):
-    with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
-        json.dump(req, f)
-    try:
-        p = subprocess.run([ROTOR, "run", f.name], capture_output=True, timeout=120)
-    finally:
-        os.unlink(f.name)
-    check(p.returncode == 0, p.stderr)
-    return p.stdout
 
 
 def mpi_lines():
@@ -80,7 +63,9 @@ def test_a_sweep_above_the_threshold_runs_through_the_launcher():
     check(done["status"] == "successful" and done["progress"] == 100, done)
     s, h, body = D.http("GET", "/v1/jobs/%s/result" % doc["id"])
     check(s == 200, (s, body[:300]))
-    check(WALL.sub(b"", body.strip()) == WALL.sub(b"", rotor_run(BIG).strip()),
+    rc, out, err = rotor_run(BIG)
+    check(rc == 0, err)
+    check(WALL.sub(b"", body.strip()) == WALL.sub(b"", out.strip()),
           "the MPI job's result differs from rotor run")
     lines = mpi_lines()[before:]
     check(len(lines) == 1 and "12 points via" in lines[0], lines)
@@ -131,10 +116,7 @@ def main():
     missing = [p for p in (ROTORD, ROTOR, SWEEP) if not os.access(p, os.X_OK)]
     if not MPIRUN or missing:
         return run([], "mpirun not found" if not MPIRUN else "not built: " + " ".join(missing))
-    with open(SUPP, "w") as f:
-        f.write("".join("leak:%s\n" % lib for lib in (
-            "libmpi.so", "libopen-pal.so", "libopen-rte.so", "libhwloc.so", "libevent",
-            "libpmix.so", "libudev.so")))
+    write_mpi_leak_suppressions(SUPP)
     D = Daemon(ROTORD, args=["--workers", "2", "--mpi-launcher", LAUNCHER,
                              "--mpi-threshold", str(THRESHOLD)], env=ENV).start()
     try:

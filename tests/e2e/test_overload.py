@@ -24,7 +24,7 @@ import time
 import uuid
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
-from harness import BUILD, Daemon, check, run  # noqa: E402
+from harness import BUILD, Daemon, check, run_with_daemon  # noqa: E402
 
 ROTORD = os.path.join(BUILD, "rotord")
 TOKEN = "overload-" + uuid.uuid4().hex
@@ -157,10 +157,7 @@ def test_drain_answers_503_with_retry_after():
         d.signal(signal.SIGTERM)
         # the signal is handled asynchronously (and later still under TSan):
         # wait until the daemon logged that it drains
-        t0 = time.time()
-        while time.time() - t0 < 10 and not any("draining" in line for line in d.lines):
-            time.sleep(0.02)
-        check(any("draining" in line for line in d.lines),
+        check(d.wait_for_log("draining", timeout=10),
               "SIGTERM not handled within 10 s (docs/reliability.md R7 under TSan)")
         seen = collections.Counter()
         t0 = time.time()
@@ -240,14 +237,8 @@ TESTS = [test_post_flood_gets_429_with_retry_after,
 
 def main():
     global D
-    if not os.access(ROTORD, os.X_OK):
-        return run(TESTS, "%s not built" % ROTORD)
-    D = Daemon(ROTORD, args=["--workers", "1", "--queue-max", str(QUEUE_MAX)],
-               token=TOKEN).start()
-    try:
-        return run([t for t in TESTS if not sys.argv[1:] or t.__name__ in sys.argv[1:]])
-    finally:
-        D.close()
+    D = Daemon(ROTORD, args=["--workers", "1", "--queue-max", str(QUEUE_MAX)], token=TOKEN)
+    return run_with_daemon(TESTS, D)
 
 
 if __name__ == "__main__":

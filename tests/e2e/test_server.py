@@ -6,15 +6,14 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
 import time
 import uuid
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
-from harness import BUILD, Daemon, check, run  # noqa: E402
+from harness import (BUILD, ROTOR, Daemon, check, check_clean_sigterm_exit,  # noqa: E402
+                     rotor_run, run_with_daemon)
 
 ROTORD = os.path.join(BUILD, "rotord")
-ROTOR = os.path.join(BUILD, "rotor")
 TOKEN = "t0k3n-" + uuid.uuid4().hex
 SMALL = {"transient_revs": 20, "record_revs": 16, "steps_per_rev": 64}
 PAPER = {"analysis": "response", "speed": 2400, "attitude": "pitch", "G": 5,
@@ -34,14 +33,9 @@ def without_wall(doc):
 
 
 def test_paper_case_over_http_equals_rotor_run():
-    with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
-        json.dump(PAPER, f)
-    try:
-        t0 = time.time()
-        rc, out, err = rotor("run", f.name)
-        t_cli = time.time() - t0
-    finally:
-        os.unlink(f.name)
+    t0 = time.time()
+    rc, out, err = rotor_run(PAPER)
+    t_cli = time.time() - t0
     check(rc == 0, err)
     t0 = time.time()
     s, h, doc = D.json("POST", "/v1/jobs", PAPER)
@@ -96,15 +90,10 @@ def test_cancel_a_long_sweep_and_409_while_running():
     s, h, cur = D.json("GET", "/v1/jobs/%s?wait=10" % doc["id"])
     s, h, cur = D.json("GET", "/v1/jobs/%s?wait=10" % doc["id"])
     check(cur["status"] == "running" and 0 <= cur["progress"] < 100, cur)
-    t0 = time.time()
+    deadline = time.time() + 1.0
     s, h, d = D.json("DELETE", "/v1/jobs/" + doc["id"])
     check(s == 200 and d["status"] == "dismissed", d)
-    while time.time() - t0 < 1.0:
-        s, h, m = D.http("GET", "/metrics")
-        if b"rotord_workers_busy 0\n" in m:
-            break
-        time.sleep(0.05)
-    check(b"rotord_workers_busy 0\n" in m, "the sweep still runs 1 s after DELETE")
+    check(D.wait_workers_idle(deadline), "the sweep still runs 1 s after DELETE")
 
 
 def test_sse_on_a_sweep():
@@ -150,12 +139,7 @@ def test_sigkill_and_restart_completes_every_accepted_job():
 
 
 def test_daemon_exits_cleanly():
-    import signal
-    D.signal(signal.SIGTERM)
-    rc = D.wait_exit(15)
-    time.sleep(0.1)
-    bad = [l for l in D.lines if "Sanitizer" in l or "runtime error" in l]
-    check(rc == 0 and not bad, (rc, bad[:5]))
+    check_clean_sigterm_exit(D)
 
 
 TESTS = [test_paper_case_over_http_equals_rotor_run, test_cache_hit_and_idempotency,
@@ -166,14 +150,8 @@ TESTS = [test_paper_case_over_http_equals_rotor_run, test_cache_hit_and_idempote
 
 def main():
     global D
-    for p in (ROTORD, ROTOR):
-        if not os.access(p, os.X_OK):
-            return run(TESTS, "%s not built" % p)
-    D = Daemon(ROTORD, args=["--workers", "2"], token=TOKEN).start()
-    try:
-        return run([t for t in TESTS if not sys.argv[1:] or t.__name__ in sys.argv[1:]])
-    finally:
-        D.close()
+    D = Daemon(ROTORD, args=["--workers", "2"], token=TOKEN)
+    return run_with_daemon(TESTS, D, needs=[ROTOR])
 
 
 if __name__ == "__main__":

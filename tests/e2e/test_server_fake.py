@@ -10,7 +10,7 @@ import time
 import uuid
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
-from harness import BUILD, Daemon, check, run  # noqa: E402
+from harness import BUILD, Daemon, check, check_clean_sigterm_exit, run_with_daemon  # noqa: E402
 
 FAKE = os.path.join(BUILD, "rotord-fake")
 TOKEN = "t0k3n-" + uuid.uuid4().hex
@@ -195,16 +195,11 @@ def test_failed_job_serves_its_problem():
 def test_cancel_stops_a_running_job_within_a_second():
     doc = D.submit(req(tasks=2, ms=20000 + uniq_ms(0)))
     D.wait_status(doc["id"], ("running",))
-    t0 = time.time()
+    deadline = time.time() + 1.0
     s, h, d = D.json("DELETE", "/v1/jobs/" + doc["id"])
     check(s == 200 and d["status"] == "dismissed", (s, d))
     # both workers are free again within a second
-    while time.time() - t0 < 1.0:
-        s, h, m = D.http("GET", "/metrics")
-        if b"rotord_workers_busy 0\n" in m:
-            break
-        time.sleep(0.05)
-    check(b"rotord_workers_busy 0\n" in m, "workers still busy after 1 s")
+    check(D.wait_workers_idle(deadline), "workers still busy after 1 s")
     s, h, d = D.json("GET", "/v1/jobs/" + doc["id"])
     check(d["status"] == "dismissed", d)
     s, h, p = D.json("GET", "/v1/jobs/%s/result" % doc["id"])
@@ -486,10 +481,7 @@ def test_second_signal_exits_at_once_and_the_store_survives():
         # the second signal only after the first was taken: two signals
         # sent back to back may merge into one while pending (and do under
         # ThreadSanitizer, which defers delivery)
-        t0 = time.time()
-        while time.time() - t0 < 10 and not any("draining" in line for line in d.lines):
-            time.sleep(0.02)
-        check(any("draining" in line for line in d.lines), "no draining line after SIGTERM")
+        check(d.wait_for_log("draining", timeout=10), "no draining line after SIGTERM")
         d.signal(signal.SIGTERM)
         rc = d.wait_exit(5)
         check(rc != 0, rc)
@@ -501,11 +493,7 @@ def test_second_signal_exits_at_once_and_the_store_survives():
 
 def test_shared_daemon_exits_cleanly():
     """Last: SIGTERM exits 0, and sanitizer builds report nothing."""
-    D.signal(signal.SIGTERM)
-    rc = D.wait_exit(15)
-    time.sleep(0.1)
-    bad = [l for l in D.lines if "Sanitizer" in l or "runtime error" in l]
-    check(rc == 0 and not bad, (rc, bad[:5]))
+    check_clean_sigterm_exit(D)
 
 
 TESTS = [test_submit_poll_result, test_cache_hit_returns_the_successful_job,
@@ -526,15 +514,8 @@ TESTS = [test_submit_poll_result, test_cache_hit_returns_the_successful_job,
 
 def main():
     global D
-    if not os.access(FAKE, os.X_OK):
-        return run(TESTS, "%s not built" % FAKE)
-    only = sys.argv[1:]
-    tests = [t for t in TESTS if not only or t.__name__ in only]
-    D = Daemon(FAKE, args=["--workers", "2"], token=TOKEN).start()
-    try:
-        return run(tests)
-    finally:
-        D.close()
+    D = Daemon(FAKE, args=["--workers", "2"], token=TOKEN)
+    return run_with_daemon(TESTS, D)
 
 
 if __name__ == "__main__":

@@ -3,7 +3,10 @@
 Daemon starts rotord (or rotord-fake) on a free loopback port (--listen
 127.0.0.1:0; the port is read from the "listening on" log line) with a
 temporary data directory; http() talks to it; run() executes the test
-functions and prints "N passed, N failed" last.
+functions and prints "N passed, N failed" last; run_with_daemon() is the
+main() of a file whose tests share one daemon.  rotor_run() runs
+`build/rotor run` on a request; mpi_sanitizer_env() and
+write_mpi_leak_suppressions() set up sanitizer builds under Open MPI.
 """
 import http.client
 import json
@@ -18,6 +21,7 @@ import traceback
 
 BUILD = os.environ.get("ROTOR_BUILD") or os.path.join(
     os.path.dirname(os.path.abspath(__file__)), "..", "..", "build")
+ROTOR = os.path.join(BUILD, "rotor")
 
 
 class Daemon:
@@ -105,6 +109,24 @@ class Daemon:
                 return doc
         raise AssertionError("job %s not %s in %ss" % (job_id, statuses, timeout))
 
+    def wait_for_log(self, text, timeout=10):
+        """True once a log line contains text; False if none does within timeout s."""
+        t0 = time.time()
+        while time.time() - t0 < timeout and not any(text in line for line in self.lines):
+            time.sleep(0.02)
+        return any(text in line for line in self.lines)
+
+    def wait_workers_idle(self, deadline):
+        """True once /metrics reports no busy worker, polled until time.time()
+        reaches deadline; False if it still reports one then."""
+        m = b""
+        while time.time() < deadline:
+            s, h, m = self.http("GET", "/metrics")
+            if b"rotord_workers_busy 0\n" in m:
+                break
+            time.sleep(0.05)
+        return b"rotord_workers_busy 0\n" in m
+
     def signal(self, sig):
         self.proc.send_signal(sig)
 
@@ -134,6 +156,50 @@ def check(cond, msg=""):
         raise AssertionError(msg)
 
 
+def check_clean_sigterm_exit(daemon):
+    """SIGTERM: the daemon exits 0 within 15 s and its log holds no sanitizer
+    report or runtime error."""
+    daemon.signal(signal.SIGTERM)
+    rc = daemon.wait_exit(15)
+    time.sleep(0.1)
+    bad = [l for l in daemon.lines if "Sanitizer" in l or "runtime error" in l]
+    check(rc == 0 and not bad, (rc, bad[:5]))
+
+
+def rotor_run(req, timeout=120):
+    """`build/rotor run FILE` with the request written to a temporary FILE:
+    (returncode, stdout bytes, stderr bytes)."""
+    with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
+        json.dump(req, f)
+    try:
+        p = subprocess.run([ROTOR, "run", f.name], capture_output=True, timeout=timeout)
+    finally:
+        os.unlink(f.name)
+    return p.returncode, p.stdout, p.stderr
+
+
+def write_mpi_leak_suppressions(path):
+    """A LeakSanitizer suppressions file for Open MPI's own libraries."""
+    with open(path, "w") as f:
+        f.write("".join("leak:%s\n" % lib for lib in (
+            "libmpi.so", "libopen-pal.so", "libopen-rte.so", "libhwloc.so", "libevent",
+            "libpmix.so", "libudev.so")))
+
+
+def mpi_sanitizer_env(supp):
+    """ASAN_OPTIONS and LSAN_OPTIONS (the caller's own, extended) for sanitizer
+    builds (make asan) under Open MPI: its allocations live until exit; full
+    stacks let LeakSanitizer attribute them to its libraries, suppressed by
+    the file supp (write_mpi_leak_suppressions), while leaks of ours still
+    fail.  No effect on normal builds."""
+    return {
+        "ASAN_OPTIONS": ":".join(x for x in (os.environ.get("ASAN_OPTIONS"),
+                                             "fast_unwind_on_malloc=0") if x),
+        "LSAN_OPTIONS": ":".join(x for x in (os.environ.get("LSAN_OPTIONS"),
+                                             "suppressions=" + supp, "print_suppressions=0")
+                                 if x)}
+
+
 def run(tests, skip_reason=None):
     """Runs the test functions; prints one line each and the total last."""
     passed = failed = 0
@@ -154,3 +220,19 @@ def run(tests, skip_reason=None):
         sys.stdout.flush()
     print("%d passed, %d failed" % (passed, failed))
     return 1 if failed else 0
+
+
+def run_with_daemon(tests, daemon, needs=()):
+    """The main() of a file whose tests share one daemon (not yet started):
+    skips unless daemon.binary and every path in needs is built; else starts
+    the daemon, runs the tests named on the command line (all when none are
+    named) and closes the daemon."""
+    try:
+        for p in [daemon.binary] + list(needs):
+            if not os.access(p, os.X_OK):
+                return run(tests, "%s not built" % p)
+        daemon.start()
+        only = sys.argv[1:]
+        return run([t for t in tests if not only or t.__name__ in only])
+    finally:
+        daemon.close()
