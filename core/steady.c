@@ -37,10 +37,15 @@
  *     smallest, exact for a linear iteration with up to 10 modes; taken
  *     when its residual is below 5% of the last difference and its step
  *     below 20 of them) and restarts the integrator from that state at
- *     the same time.  Never once a rub has touched its stator in the run:
- *     the section map has a kink at the contact, and such a run may be on
- *     its way to a rubbing attractor that coexists with the orbit it seems
- *     to approach.  The extrapolation is on trial: it must cut the node's
+ *     the same time.  Once a rub has touched its stator in the run, only
+ *     for period 1 and when every rub that has touched stayed in contact
+ *     at every step of the window (full annular rub): the section map has
+ *     a kink where a contact begins or ends, a run that moves free of its
+ *     stator again may be on its way to a rubbing attractor that coexists
+ *     with the orbit it seems to approach, and a chaotic full rub can
+ *     nearly repeat every two sections near a period-2 orbit it never
+ *     settles on.  The extrapolation is on trial (and a run that has
+ *     touched must stay in full contact through it): it must cut the node's
  *     q-difference threefold two periods later, that difference's envelope
  *     must not grow tenfold again (a state near an unstable orbit repeats
  *     for a while, then leaves), it must have helped within 64 sections,
@@ -87,6 +92,9 @@ struct steady_protocol {
     int q_jump;
     long since_jump;
     int touched;             /* a rub has been in contact since the run began */
+    unsigned long long touched_mask;   /* the rub channels that have (bit c, c < 64) */
+    int broken;              /* in this section period a rub that had touched was free */
+    long in_contact;         /* sections since every rub that touched stayed in contact */
     long done_sections;      /* sections since the run began */
     long cap_sections;       /* the transient's cap, in sections */
     int recorded, record_ok; /* record phase: sections recorded, all repeating */
@@ -148,17 +156,30 @@ steady_protocol *steady_create(const rotor_system *sys, const rotor_run *run, lo
 void steady_observe(steady_protocol *s, const rotor_integrator *it)
 {
     const double *x = rotor_integrator_x(it);
-    /* a rub in contact: the section map has a kink there (docs/model.md
-     * s5), and the window is no linear iteration */
-    for (int c = 0; c < integrator_conn_count(it); c++) {
+    /* where a rub's contact begins or ends its force has a kink
+     * (docs/model.md s5), and a window of sections across it is no smooth
+     * iteration; one in which every rub that has ever touched its stator
+     * stays in contact at every step (full annular rub) is.  Channels from
+     * the 65th on count as never in contact throughout. */
+    unsigned long long in = 0;
+    int nc = integrator_conn_count(it);
+    for (int c = 0; c < nc; c++) {
         const rotor_conn *ch = integrator_conn(it, c);
         if (ch->kind != &conn_kind_rub)
             continue;
         double e[2];
         conn_relative(ch, x, e);
-        if (e[0] * e[0] + e[1] * e[1] > ch->u.rub.delta * ch->u.rub.delta)
+        if (e[0] * e[0] + e[1] * e[1] > ch->u.rub.delta * ch->u.rub.delta) {
             s->touched = 1;
+            if (c < 64)
+                in |= 1ULL << c;
+            else
+                s->broken = 1;
+        }
     }
+    if (in != s->touched_mask)
+        s->broken = 1;
+    s->touched_mask |= in;
     for (int c = 0; c < 2; c++) {
         double v = x[s->o + c];
         s->lo[c] = v < s->lo[c] ? v : s->lo[c];
@@ -177,6 +198,8 @@ static void push(steady_protocol *s, const double *x, const double *v)
         X[s->n + k] = v[k] * s->vscale;
     }
     s->pp[i] = fmax(s->hi[0] - s->lo[0], s->hi[1] - s->lo[1]);
+    s->in_contact = s->broken ? 0 : s->in_contact + 1;
+    s->broken = 0;
     s->lo[0] = s->lo[1] = INFINITY;
     s->hi[0] = s->hi[1] = -INFINITY;
     s->seen++;
@@ -377,7 +400,9 @@ steady_action steady_transient(steady_protocol *s, const rotor_integrator *it, d
             env = fmax(env, node_qdiff(s, j, q));
         if (s->since_jump >= q + 4)
             s->dmin = s->since_jump == q + 4 || env < s->dmin ? env : s->dmin;
-        if ((s->since_jump == 2L * q + 1 && !(d < 0.3 * s->dq_jump)) ||
+        /* and a run that touched must stay in full contact (below) */
+        if ((s->touched && s->in_contact == 0) ||
+            (s->since_jump == 2L * q + 1 && !(d < 0.3 * s->dq_jump)) ||
             (s->since_jump > 4L * q + 4 && env > 10 * s->dmin &&
              env > STEADY_EPS * sec_p2p(s, 0)) ||
             (s->since_jump > STEADY_TRIAL && !(env < 0.3 * s->dq_jump)))
@@ -396,18 +421,24 @@ steady_action steady_transient(steady_protocol *s, const rotor_integrator *it, d
         }
         return STEADY_CONTINUE;
     }
-    /* no extrapolation once a rub has touched: the section map has a kink
-     * at the contact, and a run that has touched its stator may be on its
-     * way to a rubbing attractor that coexists with the orbit it seems to
-     * approach (pitch G = 0, 1950 rad/s: a non-rubbing period-1 orbit the
-     * extrapolation lands on, and the chaotic rubbing motion the fixed
-     * protocol ends on) */
-    if (s->jumps >= STEADY_MAX_JUMPS || s->failed || s->touched)
+    /* once a rub has touched, only in full contact and for period 1: a
+     * window across a contact's beginning or end is no smooth iteration,
+     * and a run that has touched its stator and moves free again may be on
+     * its way to a rubbing attractor that coexists with the free orbit it
+     * seems to approach (pitch G = 0, 1950 rad/s: a free period-1 orbit
+     * the extrapolation lands on, and the chaotic rubbing motion the fixed
+     * protocol ends on); and a chaotic full rub whose sections nearly
+     * repeat every two has a period-2 orbit nearby that the fixed run
+     * never settles on (G = 7, 2750 rad/s: an extrapolation for period 2
+     * lands on it) */
+    if (s->jumps >= STEADY_MAX_JUMPS || s->failed)
         return STEADY_CONTINUE;
     for (int q = 1; q <= STEADY_QX; q++) {
         long need = (long)(STEADY_P + 2) * q + 1;
         if (s->seen < need + 1)
             break;
+        if (s->touched && (q > 1 || s->in_contact < need + 1))
+            break;   /* the window: the samples and the difference before them */
         /* q must be the response's period: its differences well below
          * those of every shorter period */
         double dq = qdiff(s, 0, q);

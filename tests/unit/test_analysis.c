@@ -451,10 +451,10 @@ static void test_continuation_carries_the_state(void **state)
 
 /* ---- the auto steady-state protocol (core/steady.c) ------------------------- */
 
-/* One bifurcation point of the paper case (pitch G = 2, disk1 y), rub on
- * or off, at speed, with the fixed or the auto protocol. */
-static rotor_point_result *paper_point(int rub, double speed, rotor_transient tr,
-                                       rotor_sweep **keep)
+/* One bifurcation point of the paper case (pitch G, disk1 y), rub on or
+ * off, at speed, with the fixed or the auto protocol. */
+static rotor_point_result *paper_point_at(int rub, double G, double speed, rotor_transient tr,
+                                          rotor_sweep **keep)
 {
     rotor_model m;
     rotor_model_paper(&m);
@@ -466,7 +466,7 @@ static rotor_point_result *paper_point(int rub, double speed, rotor_transient tr
     int dof = rotor_dof_node(s, 0, m.disks[0].node) + 1;
     rotor_system_free(s);
     base.run.maneuver.attitude = ROTOR_ATTITUDE_PITCH;
-    base.run.maneuver.G = 2;
+    base.run.maneuver.G = G;
     base.run.solver.transient = tr;
     rotor_sweep_config cfg = {.analysis = ROTOR_ANALYSIS_BIFURCATION, .dof = dof};
     rotor_error err;
@@ -476,6 +476,13 @@ static rotor_point_result *paper_point(int rub, double speed, rotor_transient tr
     rotor_point_result *r = (rotor_point_result *)rotor_sweep_result(*keep, 0);
     assert_int_equal(r->status, ROTOR_OK);
     return r;
+}
+
+/* The same at the paper's G = 2. */
+static rotor_point_result *paper_point(int rub, double speed, rotor_transient tr,
+                                       rotor_sweep **keep)
+{
+    return paper_point_at(rub, 2, speed, tr, keep);
 }
 
 /* A period-1 point at 2400 rad/s (the slowest decay: e per 46
@@ -547,6 +554,63 @@ static void test_auto_protocol_chaotic_is_the_fixed_run(void **state)
     assert_memory_equal(&ra->p2p, &rf->p2p, sizeof ra->p2p);
     rotor_sweep_free(a);
     rotor_sweep_free(f);
+}
+
+/* Full annular rub (rub on, 1300 rad/s: both disks in contact at every
+ * step, period-1): the section map is smooth, the auto protocol
+ * extrapolates although the rubs have touched, and gives the fixed
+ * protocol's label and p2p (tolerance as above).  The rule before, no
+ * extrapolation once a rub had touched, ran this point 300 + 128
+ * revolutions. */
+static void test_auto_protocol_full_rub_extrapolates(void **state)
+{
+    (void)state;
+    rotor_sweep *a, *f;
+    rotor_point_result *ra = paper_point(1, 1300, ROTOR_TRANSIENT_AUTO, &a);
+    rotor_point_result *rf = paper_point(1, 1300, ROTOR_TRANSIENT_FIXED, &f);
+    double rel = fabs(ra->p2p - rf->p2p) / rf->p2p;
+    print_message("measured: auto %ld + %ld revolutions (%d extrapolations), fixed %s, auto %s; "
+                  "p2p %.2e relative apart (tolerance 2e-3)\n",
+                  ra->transient_revs, ra->record_revs, ra->steady_jumps,
+                  rotor_regime_name(rf->regime), rotor_regime_name(ra->regime), rel);
+    assert_int_equal(rf->regime, ROTOR_REGIME_PERIOD_1);
+    assert_int_equal(ra->regime, ROTOR_REGIME_PERIOD_1);
+    assert_true(rel <= 2e-3);
+    assert_true(ra->steady_jumps >= 1);
+    assert_true(ra->transient_revs + ra->record_revs <= 150);
+    rotor_sweep_free(a);
+    rotor_sweep_free(f);
+}
+
+/* Where a rubbing run may not extrapolate, it is the fixed run bit for
+ * bit: (G = 0, 1950 rad/s) the rubs touch and separate (partial rub: an
+ * extrapolation once landed on a free period-1 orbit while the fixed
+ * protocol ends chaotic); (G = 7, 2750 rad/s) full annular rub, chaotic,
+ * whose sections nearly repeat every two: an extrapolation for period 2
+ * lands on a period-2 orbit the fixed protocol never reaches (regime map
+ * of docs/paper.md), so a rubbing run extrapolates period 1 only. */
+static void test_auto_protocol_rubbing_chaos_is_the_fixed_run(void **state)
+{
+    (void)state;
+    const double cases[2][2] = {{0, 1950}, {7, 2750}};
+    for (int c = 0; c < 2; c++) {
+        rotor_sweep *a, *f;
+        rotor_point_result *ra = paper_point_at(1, cases[c][0], cases[c][1],
+                                                ROTOR_TRANSIENT_AUTO, &a);
+        rotor_point_result *rf = paper_point_at(1, cases[c][0], cases[c][1],
+                                                ROTOR_TRANSIENT_FIXED, &f);
+        print_message("measured: G = %g, %g rad/s: fixed %s, auto %s, %ld + %ld revolutions, "
+                      "%d extrapolations\n",
+                      cases[c][0], cases[c][1], rotor_regime_name(rf->regime),
+                      rotor_regime_name(ra->regime), ra->transient_revs, ra->record_revs,
+                      ra->steady_jumps);
+        assert_int_equal(rf->regime, ROTOR_REGIME_CHAOTIC);
+        assert_int_equal(ra->steady_jumps, 0);
+        assert_int_equal(ra->n_poincare, rf->n_poincare);
+        assert_memory_equal(ra->poincare, rf->poincare, sizeof(double) * (size_t)rf->n_poincare);
+        rotor_sweep_free(a);
+        rotor_sweep_free(f);
+    }
 }
 
 /* An extrapolation that did not converge is undone: the paper case
@@ -647,6 +711,8 @@ int main(void)
         cmocka_unit_test(test_auto_protocol_period_2_record),
         cmocka_unit_test(test_auto_protocol_chaotic_is_the_fixed_run),
         cmocka_unit_test(test_auto_protocol_undoes_an_extrapolation),
+        cmocka_unit_test(test_auto_protocol_full_rub_extrapolates),
+        cmocka_unit_test(test_auto_protocol_rubbing_chaos_is_the_fixed_run),
         cmocka_unit_test(test_integrator_snapshot_repeats_bitwise),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
