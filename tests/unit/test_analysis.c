@@ -485,23 +485,23 @@ static rotor_point_result *paper_point(int rub, double speed, rotor_transient tr
     return paper_point_at(rub, 2, speed, tr, keep);
 }
 
-/* A period-1 point at 2400 rad/s (the slowest decay: e per 46
- * revolutions): the auto protocol extrapolates, ends the transient and the
- * record early, and gives the fixed protocol's label and p2p.  Tolerance
- * 2e-3 relative on the p2p: the fixed protocol's own transient, 300
- * revolutions at that decay, leaves ~1e-3 of the initial motion. */
-static void test_auto_protocol_period_1_early(void **state)
+/* A period-1 point, auto against fixed: the auto protocol extrapolates,
+ * ends the transient and the record early (within 150 revolutions), and
+ * gives the fixed protocol's label and p2p.  Tolerance 2e-3 relative on the
+ * p2p: the fixed protocol's own transient, 300 revolutions at the slowest
+ * decay (2400 rad/s: e per 46 revolutions), leaves ~1e-3 of the initial
+ * motion. */
+static void auto_period_1(int rub, double speed)
 {
-    (void)state;
     rotor_sweep *a, *f;
-    rotor_point_result *ra = paper_point(0, 2400, ROTOR_TRANSIENT_AUTO, &a);
-    rotor_point_result *rf = paper_point(0, 2400, ROTOR_TRANSIENT_FIXED, &f);
+    rotor_point_result *ra = paper_point(rub, speed, ROTOR_TRANSIENT_AUTO, &a);
+    rotor_point_result *rf = paper_point(rub, speed, ROTOR_TRANSIENT_FIXED, &f);
     double rel = fabs(ra->p2p - rf->p2p) / rf->p2p;
-    print_message("measured: auto %ld + %ld revolutions (%d extrapolations), fixed %ld + %ld; "
-                  "labels %s / %s; p2p %.2e relative apart (tolerance 2e-3)\n",
-                  ra->transient_revs, ra->record_revs, ra->steady_jumps, rf->transient_revs,
-                  rf->record_revs, rotor_regime_name(ra->regime), rotor_regime_name(rf->regime),
-                  rel);
+    print_message("measured: rub %s, %g rad/s: auto %ld + %ld revolutions (%d extrapolations), "
+                  "fixed %ld + %ld; labels %s / %s; p2p %.2e relative apart (tolerance 2e-3)\n",
+                  rub ? "on" : "off", speed, ra->transient_revs, ra->record_revs,
+                  ra->steady_jumps, rf->transient_revs, rf->record_revs,
+                  rotor_regime_name(ra->regime), rotor_regime_name(rf->regime), rel);
     assert_int_equal(ra->regime, ROTOR_REGIME_PERIOD_1);
     assert_int_equal(rf->regime, ROTOR_REGIME_PERIOD_1);
     assert_true(rel <= 2e-3);
@@ -512,6 +512,13 @@ static void test_auto_protocol_period_1_early(void **state)
     assert_true(ra->transient_revs + ra->record_revs <= 150);
     rotor_sweep_free(a);
     rotor_sweep_free(f);
+}
+
+/* Without rub at 2400 rad/s, the slowest decay. */
+static void test_auto_protocol_period_1_early(void **state)
+{
+    (void)state;
+    auto_period_1(0, 2400);
 }
 
 /* A period-2 point with rub (910 rad/s): the record ends after 8 sections
@@ -557,29 +564,14 @@ static void test_auto_protocol_chaotic_is_the_fixed_run(void **state)
 }
 
 /* Full annular rub (rub on, 1300 rad/s: both disks in contact at every
- * step, period-1): the section map is smooth, the auto protocol
- * extrapolates although the rubs have touched, and gives the fixed
- * protocol's label and p2p (tolerance as above).  The rule before, no
+ * step, period-1): the section map is smooth, and the auto protocol
+ * extrapolates although the rubs have touched.  The rule before, no
  * extrapolation once a rub had touched, ran this point 300 + 128
  * revolutions. */
 static void test_auto_protocol_full_rub_extrapolates(void **state)
 {
     (void)state;
-    rotor_sweep *a, *f;
-    rotor_point_result *ra = paper_point(1, 1300, ROTOR_TRANSIENT_AUTO, &a);
-    rotor_point_result *rf = paper_point(1, 1300, ROTOR_TRANSIENT_FIXED, &f);
-    double rel = fabs(ra->p2p - rf->p2p) / rf->p2p;
-    print_message("measured: auto %ld + %ld revolutions (%d extrapolations), fixed %s, auto %s; "
-                  "p2p %.2e relative apart (tolerance 2e-3)\n",
-                  ra->transient_revs, ra->record_revs, ra->steady_jumps,
-                  rotor_regime_name(rf->regime), rotor_regime_name(ra->regime), rel);
-    assert_int_equal(rf->regime, ROTOR_REGIME_PERIOD_1);
-    assert_int_equal(ra->regime, ROTOR_REGIME_PERIOD_1);
-    assert_true(rel <= 2e-3);
-    assert_true(ra->steady_jumps >= 1);
-    assert_true(ra->transient_revs + ra->record_revs <= 150);
-    rotor_sweep_free(a);
-    rotor_sweep_free(f);
+    auto_period_1(1, 1300);
 }
 
 /* Where a rubbing run may not extrapolate, it is the fixed run bit for
