@@ -145,6 +145,27 @@ static int answer_complete(const char *buf, size_t len)
            buf[9] == '1';
 }
 
+/* After connect() on s returned EINTR: 1 once the connection is made
+ * (within 5 s), else 0 with errno saying why. */
+static int connected_after_interrupt(int s)
+{
+    struct pollfd p = {s, POLLOUT, 0};
+    int pr;
+    do
+        pr = poll(&p, 1, 5000);
+    while (pr < 0 && errno == EINTR);
+    if (pr == 0) {
+        errno = ETIMEDOUT;
+        return 0;
+    }
+    int e = 0;
+    socklen_t len = sizeof e;
+    if (pr < 0 || getsockopt(s, SOL_SOCKET, SO_ERROR, &e, &len) != 0)
+        return 0;
+    errno = e;
+    return e == 0;
+}
+
 /* Sends n bytes, shuts the write side, reads the answer into buf (up to
  * cap, the rest is drained) until EOF, until a whole answer is in and
  * the daemon says nothing more for 10 ms (MHD keeps a half-closed
@@ -168,13 +189,24 @@ static ssize_t exchange(const char *in, size_t n, char *buf, size_t cap)
     setsockopt(s, SOL_SOCKET, SO_LINGER, &abort_close, sizeof abort_close);
     int tries = 0;
     while (connect(s, (struct sockaddr *)&sa, sizeof sa) != 0) {
-        if (errno != EADDRNOTAVAIL || ++tries > 200)
-            die("connect to the in-process daemon failed", in, n, "", 0);
+        /* libFuzzer's -timeout alarm (SIGALRM, every timeout / 2 s, no
+         * SA_RESTART) can interrupt the connect: the connection then goes
+         * on in the background (connect(2)); wait for it */
+        if (errno == EINTR && connected_after_interrupt(s))
+            break;
+        if (errno != EADDRNOTAVAIL || ++tries > 200) {
+            char what[128];
+            snprintf(what, sizeof what, "connect to the in-process daemon failed (%s, %d tries)",
+                     strerror(errno), tries);
+            die(what, in, n, "", 0);
+        }
         usleep(10 * 1000);   /* ports still in TIME-WAIT from earlier closes */
     }
     size_t off = 0;
     while (off < n) {
         ssize_t w = send(s, in + off, n - off, MSG_NOSIGNAL);
+        if (w < 0 && errno == EINTR)
+            continue;
         if (w <= 0)
             break;   /* the daemon answered early and closed: fine */
         off += (size_t)w;
@@ -188,6 +220,8 @@ static ssize_t exchange(const char *in, size_t n, char *buf, size_t cap)
         int whole = got > 12 && answer_complete(buf, got < cap ? got : cap);
         struct pollfd p = {s, POLLIN, 0};
         int pr = poll(&p, 1, whole ? 10 : 150);
+        if (pr < 0 && errno == EINTR)
+            continue;
         gettimeofday(&t, NULL);
         if (pr == 0)
             break;   /* whole and quiet, or nothing for 150 ms: give up */
