@@ -670,6 +670,16 @@ static void test_bad_requests_name_the_field(void **state)
     }
 }
 
+/* A request api_job_create refuses (400): its problem document, parsed
+ * (the text in *problem); the caller frees both. */
+static json_t *refused(const char *req, char **problem)
+{
+    api_job *job = NULL;
+    assert_int_equal(api_job_create(req, strlen(req), &job, problem), API_EINVALID);
+    json_error_t jerr;
+    return json_loads(*problem, 0, &jerr);
+}
+
 static void test_every_bad_field_is_reported(void **state)
 {
     (void)state;
@@ -678,11 +688,8 @@ static void test_every_bad_field_is_reported(void **state)
                       "\"model\":{\"disks\":{\"disk1\":{\"m\":-1}}},\"extra\":0}";
     static const char *const want[] = {"/speed", "/G", "/solver/steps_per_rev", "/solver/tol",
                                        "/model/disks/disk1/m", "/extra"};
-    api_job *job = NULL;
     char *problem = NULL;
-    assert_int_equal(api_job_create(req, strlen(req), &job, &problem), API_EINVALID);
-    json_error_t jerr;
-    json_t *doc = json_loads(problem, 0, &jerr);
+    json_t *doc = refused(req, &problem);
     json_t *errors = json_object_get(doc, "errors");
     assert_int_equal(json_array_size(errors), 6);
     for (size_t i = 0; i < 6; i++) {
@@ -705,11 +712,8 @@ static void test_wrong_bearing_type_is_one_error(void **state)
     (void)state;
     const char *req = "{\"analysis\":\"response\",\"model\":{\"bearings\":{\"bearing1\":"
                       "{\"type\":\"roller\"}}}}";
-    api_job *job = NULL;
     char *problem = NULL;
-    assert_int_equal(api_job_create(req, strlen(req), &job, &problem), API_EINVALID);
-    json_error_t jerr;
-    json_t *doc = json_loads(problem, 0, &jerr);
+    json_t *doc = refused(req, &problem);
     json_t *errors = json_object_get(doc, "errors");
     if (json_array_size(errors) != 1)
         fail_msg("want one error: %s", problem);
@@ -760,11 +764,8 @@ static void test_bad_analysis_reports_only_itself(void **state)
     (void)state;
     /* the sweep is neither allowed nor refused until the analysis is known */
     const char *req = "{\"analysis\":\"bifurcaton\",\"sweep\":{\"param\":\"G\",\"values\":[1]}}";
-    api_job *job = NULL;
     char *problem = NULL;
-    assert_int_equal(api_job_create(req, strlen(req), &job, &problem), API_EINVALID);
-    json_error_t jerr;
-    json_t *doc = json_loads(problem, 0, &jerr);
+    json_t *doc = refused(req, &problem);
     assert_int_equal(json_array_size(json_object_get(doc, "errors")), 1);
     assert_string_equal(str_at(doc, "errors/0/pointer"), "/analysis");
     json_decref(doc);
