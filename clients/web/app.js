@@ -138,7 +138,10 @@ const SWEEP_DEFAULTS = {
   waterfall: { param: 'G', from: 2.5, to: 10, step: 2.5 },
   campbell: { param: 'speed', from: 0, to: 3000, step: 50 },
   regime_map: { param: 'speed', from: 500, to: 3000, step: 250 },
+  continuation: { param: 'speed', from: 500, to: 3000, step: 50 },
 };
+// analyses with no sweep, and those whose points are periodic orbits
+const UNSWEPT = ['response', 'periodic'];
 let presetModel = null;       // the selected preset's model (GET /v1/presets/{name})
 
 function field(name) { return form.elements.namedItem(name); }
@@ -161,11 +164,19 @@ function updateFormFor(analysis) {
   disableSwept();
 }
 
+/* An axis's parameter: its model path when one is typed, else the choice
+ * (prefix 'sweep' or 'sweep.y'). */
+function sweptParam(prefix) {
+  const p = field(prefix + '.path');
+  const path = p && !p.closest('[hidden]') ? p.value.trim() : '';
+  return path || field(prefix + '.param').value;
+}
+
 /* The swept parameter's own field is not used: grey it out. */
 function disableSwept() {
   const analysis = field('analysis').value;
-  const swept = analysis === 'response' ? [] : [field('sweep.param').value];
-  if (analysis === 'regime_map') swept.push(field('sweep.y.param').value);
+  const swept = UNSWEPT.includes(analysis) ? [] : [sweptParam('sweep')];
+  if (analysis === 'regime_map') swept.push(sweptParam('sweep.y'));
   field('speed').disabled = swept.includes('speed');
   field('G').disabled = swept.includes('G');
 }
@@ -235,9 +246,9 @@ function requestFromForm() {
   const req = { analysis };
   const preset = document.getElementById('preset').value;
   if (preset && preset !== 'paper') req.preset = preset;
-  const sweeping = analysis !== 'response';
-  const param = sweeping ? field('sweep.param').value : null;
-  const yparam = analysis === 'regime_map' ? field('sweep.y.param').value : null;
+  const sweeping = !UNSWEPT.includes(analysis);
+  const param = sweeping ? sweptParam('sweep') : null;
+  const yparam = analysis === 'regime_map' ? sweptParam('sweep.y') : null;
   if (analysis !== 'campbell' && param !== 'speed' && yparam !== 'speed') req.speed = num('speed');
   req.attitude = field('attitude').value;
   if (param !== 'G' && yparam !== 'G') req.G = num('G');
@@ -251,11 +262,15 @@ function requestFromForm() {
     }
     const transient = field('solver.transient');
     if (transient && transient.value) solver.transient = transient.value;
+    const period = num('solver.period_revs');
+    if (period !== undefined && ['periodic', 'continuation'].includes(analysis)) solver.period_revs = period;
     if (Object.keys(solver).length) req.solver = solver;
   }
+  const lyapunov = num('output.lyapunov');
+  if (lyapunov && ['response', 'bifurcation', 'regime_map'].includes(analysis)) req.output = { lyapunov };
   if (analysis === 'response') {
     const nodes = [...field('output.nodes').selectedOptions].map(o => o.value);
-    if (nodes.length && !(nodes.length === 1 && nodes[0] === def)) req.output = { nodes };
+    if (nodes.length && !(nodes.length === 1 && nodes[0] === def)) req.output = Object.assign(req.output || {}, { nodes });
   }
   if (analysis === 'regime_map') {
     req.sweep = {
@@ -268,6 +283,11 @@ function requestFromForm() {
     req.sweep = { param, from: num('sweep.from'), to: num('sweep.to'), step: num('sweep.step') };
     const dof = field('sweep.dof').value;
     if (analysis !== 'campbell' && dof && dof !== def + '.y') req.sweep.dof = dof;
+    if (analysis === 'continuation') {
+      const max = num('sweep.max_points');
+      if (max !== undefined) req.sweep.max_points = max;
+      if (field('sweep.doubled').checked) req.sweep.doubled = true;
+    }
   }
   for (const k of Object.keys(req)) if (req[k] === undefined) delete req[k];
   return req;

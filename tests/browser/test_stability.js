@@ -13,7 +13,11 @@
  *      and unstable dashed pieces, the period doubling marked and named,
  *      lambda1 under it;
  *   3. the periodic orbit's Floquet multipliers are drawn;
- *   4. no script errors;
+ *   4. the form builds periodic and continuation requests (period, max
+ *      points, doubled branch, a model path as the parameter; exponents only
+ *      where the analysis has them),
+ *      and a periodic orbit and a continuation submitted from it are plotted;
+ *   5. no script errors;
  * and saves a screenshot.  Prints one line per check and "N passed, N failed".
  */
 'use strict';
@@ -133,6 +137,64 @@ async function main() {
     await plot(per);
     const f = await page.waitForSelector('#plots svg[data-kind=floquet]', { timeout: 10000 });
     check('the periodic orbit\'s Floquet multipliers are drawn', Number(await f.getAttribute('data-points')) > 10);
+
+    // The form: a periodic orbit and a continuation submitted from it.
+    const formRequest = async () => JSON.parse(await page.textContent('#request-json'));
+    const submitted = async kind => {
+      const before = await page.$eval('#result-panel', e => e.dataset.job || '');
+      await page.click('#submit');
+      await page.waitForFunction(([b, k]) => {
+        const p = document.getElementById('result-panel');
+        return p.dataset.job && p.dataset.job !== b && document.querySelector(`#plots svg[data-kind=${k}]`);
+      }, [before, kind], { timeout: 30000 });
+      return page.$(`#plots svg[data-kind=${kind}]`);
+    };
+    const NORUB = { disk1: false, disk2: false };
+    await page.selectOption('select[name=analysis]', 'bifurcation');
+    await page.click('details[data-for] > summary');
+    await page.fill('input[name="output.lyapunov"]', '1');
+    const withExponents = await formRequest();
+    await page.selectOption('select[name=analysis]', 'periodic');
+    check('periodic: speed, attitude, G, rub and period in the form; no sweep, no exponents field',
+      await page.isVisible('input[name=speed]') && await page.isVisible('input[name="solver.period_revs"]') &&
+      !await page.isVisible('input[name="sweep.from"]') && !await page.isVisible('input[name="output.lyapunov"]') &&
+      withExponents.output && withExponents.output.lyapunov === 1);
+    await page.fill('input[name=speed]', '1000');
+    await page.selectOption('select[name=attitude]', 'pitch');
+    await page.fill('input[name=G]', '5');
+    await page.uncheck('input[name="rub.disk1"]');
+    await page.uncheck('input[name="rub.disk2"]');
+    await page.fill('input[name="solver.transient_revs"]', '40');
+    await page.fill('input[name="solver.period_revs"]', '80');
+    const preq = await formRequest();
+    check('the form builds the periodic request', JSON.stringify(preq) === JSON.stringify({ analysis: 'periodic',
+      speed: 1000, attitude: 'pitch', G: 5, rub: NORUB, solver: { transient_revs: 40, period_revs: 80 } }), JSON.stringify(preq));
+    const pf = await submitted('floquet');
+    check('a periodic orbit submitted from the form gets its Floquet chart', Number(await pf.getAttribute('data-points')) > 10);
+
+    await page.selectOption('select[name=analysis]', 'continuation');
+    check('continuation: the swept speed is greyed out, max points and doubled shown',
+      await page.isDisabled('input[name=speed]') && await page.isVisible('input[name="sweep.max_points"]') &&
+      await page.isVisible('input[name="sweep.doubled"]'));
+    await page.fill('input[name="sweep.from"]', '1000');
+    await page.fill('input[name="sweep.to"]', '1100');
+    await page.fill('input[name="sweep.max_points"]', '3');
+    await page.check('input[name="sweep.doubled"]');
+    const creq = await formRequest();
+    check('the form builds the continuation request', JSON.stringify(creq) === JSON.stringify({ analysis: 'continuation',
+      attitude: 'pitch', G: 5, rub: NORUB, solver: { transient_revs: 40, period_revs: 80 },
+      sweep: { param: 'speed', from: 1000, to: 1100, step: 50, max_points: 3, doubled: true } }), JSON.stringify(creq));
+    await page.uncheck('input[name="sweep.doubled"]');
+    await page.fill('input[name="sweep.path"]', 'rub.delta');
+    const mreq = await formRequest();
+    check('a model path typed in replaces the parameter, and the speed is then sent',
+      mreq.sweep.param === 'rub.delta' && mreq.speed === 1000 && !await page.isDisabled('input[name=speed]'), JSON.stringify(mreq));
+    await page.fill('input[name="sweep.path"]', '');
+    const cs = await submitted('continuation');
+    const cinfo = await cs.evaluate(s => ({ title: s.querySelector('text.title').textContent, points: Number(s.dataset.points),
+      stable: s.querySelectorAll('path.stable').length }));
+    check('a continuation submitted from the form gets its branch chart', /^Continuation \(T = 80 rev\)/.test(cinfo.title) &&
+      cinfo.points >= 3 && cinfo.stable >= 1, JSON.stringify(cinfo));
     check('no script errors', pageErrors.length === 0, pageErrors.join('; '));
     console.log('screenshot ' + shot);
   } finally {
