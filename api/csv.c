@@ -239,10 +239,13 @@ static table_status table_peaks(FILE *f, const json_t *doc)
     return TABLE_OK;
 }
 
-/* poincare: node, revolution (0-based), x [m], y [m] */
+/* poincare: node, revolution (0-based), x [m], y [m]: a response's
+ * section, or a periodic orbit's points at each revolution of its period. */
 static table_status table_poincare(FILE *f, const json_t *doc)
 {
     const json_t *pc = array_member(doc, "poincare");
+    if (!pc)
+        pc = array_member(json_object_get(doc, "periodic"), "poincare");
     if (!pc)
         return TABLE_ABSENT;
     if (!f)
@@ -287,11 +290,13 @@ static const json_t *sweep_section(const json_t *doc)
     return NULL;
 }
 
-/* The sweep parameter's name: the section's "param", else the request's
- * (campbell has none of its own), else speed. */
+/* The sweep parameter's name: the section's "param" (a regime map's x
+ * axis), else the request's (campbell has none of its own), else speed. */
 static const char *sweep_param(const json_t *doc, const json_t *sec)
 {
     const char *p = json_string_value(json_object_get(sec, "param"));
+    if (!p)
+        p = json_string_value(json_object_get(json_object_get(sec, "x"), "param"));
     if (!p)
         p = json_string_value(json_object_get(
             json_object_get(json_object_get(doc, "request"), "sweep"), "param"));
@@ -510,6 +515,206 @@ static table_status table_campbell(FILE *f, const json_t *doc)
     return TABLE_OK;
 }
 
+/* ---- stability (docs/stability.md) ----------------------------------------- */
+
+/* The continuation's branches: the primary one, then the doubled one when
+ * the result has it; names[] gets "primary" / "doubled". */
+static size_t branches_of(const json_t *c, const json_t *br[2], const char *names[2])
+{
+    size_t n = 0;
+    br[n] = c;
+    names[n++] = "primary";
+    const json_t *d = json_object_get(c, "doubled");
+    if (json_is_object(d)) {
+        br[n] = d;
+        names[n++] = "doubled";
+    }
+    return n;
+}
+
+/* The four numbers of a multiplier object, comma first. */
+static void put_multiplier(FILE *f, const json_t *mu)
+{
+    static const char *const keys[] = {"re", "im", "modulus", "argument"};
+    for (size_t i = 0; i < sizeof keys / sizeof keys[0]; i++) {
+        sep(f);
+        put_json(f, json_object_get(mu, keys[i]));
+    }
+}
+
+/* continuation: branch, index, <param> [unit], <dof> [m], norm [m], p2p [m],
+ * stable, unstable_count, lambda1 [1/s], segment, iterations, residual.
+ * One row per point of each branch; <dof> is the DOF at t = 0. */
+static table_status table_continuation(FILE *f, const json_t *doc)
+{
+    const json_t *c = json_object_get(doc, "continuation");
+    if (!json_is_object(c))
+        return TABLE_ABSENT;
+    if (!f)
+        return TABLE_OK;
+    const char *param = sweep_param(doc, c), *dof = str_member(c, "dof");
+    fputs("branch,index,", f);
+    put_header_unit(f, param, param_unit(param));
+    sep(f);
+    put_header_unit(f, dof[0] ? dof : "point", "m");
+    fputs(",norm [m],p2p [m],stable,unstable_count,lambda1 [1/s],segment,iterations,"
+          "residual\n",
+          f);
+    static const char *const cols[] = {"point",   "norm",    "p2p",        "stable",  "unstable_count",
+                                       "lambda1", "segment", "iterations", "residual"};
+    const json_t *br[2];
+    const char *names[2];
+    size_t nb = branches_of(c, br, names);
+    for (size_t b = 0; b < nb; b++) {
+        const json_t *vals = array_member(br[b], "values");
+        for (size_t i = 0; i < json_array_size(vals); i++) {
+            fprintf(f, "%s,%zu,", names[b], i);
+            put_json(f, json_array_get(vals, i));
+            for (size_t k = 0; k < sizeof cols / sizeof cols[0]; k++) {
+                sep(f);
+                put_json(f, json_array_get(json_object_get(br[b], cols[k]), i));
+            }
+            eol(f);
+        }
+    }
+    return TABLE_OK;
+}
+
+/* bifurcation_points: branch, type, <param> [unit], between_i, between_j,
+ * re, im, modulus, argument: the continuation's located bifurcations, with
+ * the critical multiplier, one row each. */
+static table_status table_bifurcation_points(FILE *f, const json_t *doc)
+{
+    const json_t *c = json_object_get(doc, "continuation");
+    if (!json_is_object(c))
+        return TABLE_ABSENT;
+    if (!f)
+        return TABLE_OK;
+    const char *param = sweep_param(doc, c);
+    fputs("branch,type,", f);
+    put_header_unit(f, param, param_unit(param));
+    fputs(",between_i,between_j,re,im,modulus,argument\n", f);
+    const json_t *br[2];
+    const char *names[2];
+    size_t nb = branches_of(c, br, names);
+    for (size_t b = 0; b < nb; b++) {
+        size_t k;
+        const json_t *bp;
+        json_array_foreach(array_member(br[b], "bifurcations"), k, bp) {
+            const json_t *between = array_member(bp, "between");
+            put_text(f, names[b]);
+            sep(f);
+            put_json(f, json_object_get(bp, "type"));
+            sep(f);
+            put_json(f, json_object_get(bp, "param"));
+            sep(f);
+            put_json(f, json_array_get(between, 0));
+            sep(f);
+            put_json(f, json_array_get(between, 1));
+            put_multiplier(f, json_object_get(bp, "multiplier"));
+            eol(f);
+        }
+    }
+    return TABLE_OK;
+}
+
+/* multipliers: a periodic orbit's Floquet multipliers, k, re, im, modulus,
+ * argument (largest first); a continuation's, branch, index, <param>
+ * [unit], k, modulus, argument (the largest few per point). */
+static table_status table_multipliers(FILE *f, const json_t *doc)
+{
+    const json_t *per = json_object_get(doc, "periodic"),
+                 *c = json_object_get(doc, "continuation");
+    if (json_is_object(per)) {
+        if (!f)
+            return TABLE_OK;
+        fputs("k,re,im,modulus,argument\n", f);
+        size_t k;
+        const json_t *mu;
+        json_array_foreach(array_member(per, "multipliers"), k, mu) {
+            fprintf(f, "%zu", k);
+            put_multiplier(f, mu);
+            eol(f);
+        }
+        return TABLE_OK;
+    }
+    if (!json_is_object(c))
+        return TABLE_ABSENT;
+    if (!f)
+        return TABLE_OK;
+    const char *param = sweep_param(doc, c);
+    fputs("branch,index,", f);
+    put_header_unit(f, param, param_unit(param));
+    fputs(",k,modulus,argument\n", f);
+    const json_t *br[2];
+    const char *names[2];
+    size_t nb = branches_of(c, br, names);
+    for (size_t b = 0; b < nb; b++) {
+        const json_t *vals = array_member(br[b], "values"),
+                     *mus = array_member(br[b], "multipliers");
+        for (size_t i = 0; i < json_array_size(vals); i++) {
+            size_t k;
+            const json_t *mu;
+            json_array_foreach(json_array_get(mus, i), k, mu) {
+                fprintf(f, "%s,%zu,", names[b], i);
+                put_json(f, json_array_get(vals, i));
+                fprintf(f, ",%zu,", k);
+                put_json(f, json_object_get(mu, "modulus"));
+                sep(f);
+                put_json(f, json_object_get(mu, "argument"));
+                eol(f);
+            }
+        }
+    }
+    return TABLE_OK;
+}
+
+/* lyapunov: a response's exponents, k, exponent [1/s], error [1/s]
+ * (descending); a bifurcation's, index, <param> [unit], k, exponent [1/s],
+ * error [1/s], one row per point and exponent (none for a failed point). */
+static table_status table_lyapunov(FILE *f, const json_t *doc)
+{
+    const json_t *ly = json_object_get(doc, "lyapunov"), *b = json_object_get(doc, "bifurcation");
+    const json_t *bly = json_object_get(b, "lyapunov");
+    if (json_is_object(ly)) {
+        if (!f)
+            return TABLE_OK;
+        fputs("k,exponent [1/s],error [1/s]\n", f);
+        const json_t *ex = array_member(ly, "exponents"), *er = array_member(ly, "errors");
+        for (size_t k = 0; k < json_array_size(ex); k++) {
+            fprintf(f, "%zu,", k);
+            put_json(f, json_array_get(ex, k));
+            sep(f);
+            put_json(f, json_array_get(er, k));
+            eol(f);
+        }
+        return TABLE_OK;
+    }
+    if (!json_is_object(bly))
+        return TABLE_ABSENT;
+    if (!f)
+        return TABLE_OK;
+    const char *param = sweep_param(doc, b);
+    fputs("index,", f);
+    put_header_unit(f, param, param_unit(param));
+    fputs(",k,exponent [1/s],error [1/s]\n", f);
+    const json_t *vals = array_member(b, "values"), *ex = array_member(bly, "exponents"),
+                 *er = array_member(bly, "errors");
+    for (size_t i = 0; i < json_array_size(vals); i++) {
+        const json_t *e = json_array_get(ex, i), *r = json_array_get(er, i);
+        for (size_t k = 0; k < json_array_size(e); k++) {
+            fprintf(f, "%zu,", i);
+            put_json(f, json_array_get(vals, i));
+            fprintf(f, ",%zu,", k);
+            put_json(f, json_array_get(e, k));
+            sep(f);
+            put_json(f, json_array_get(r, k));
+            eol(f);
+        }
+    }
+    return TABLE_OK;
+}
+
 /* failures: index, <param> [unit], cause, where, t [s], speed [rad/s],
  * whirl, detail: the failed points of a sweep, one row each. */
 static table_status table_failures(FILE *f, const json_t *doc)
@@ -549,18 +754,23 @@ static const struct {
     {"rub", table_rub},           {"bifurcation", table_bifurcation},
     {"waterfall", table_waterfall}, {"campbell", table_campbell},
     {"regime_map", table_regime_map}, {"sfd", table_sfd},
-    {"failures", table_failures},
+    {"failures", table_failures}, {"continuation", table_continuation},
+    {"bifurcation_points", table_bifurcation_points}, {"multipliers", table_multipliers},
+    {"lyapunov", table_lyapunov},
 };
 #define N_TABLES (sizeof tables / sizeof tables[0])
 
-/* The analysis's main table: the sweep's own, else the orbit. */
+/* The analysis's main table: the sweep's own (a continuation's branch), a
+ * periodic orbit's multipliers, else the orbit. */
 static const char *default_table(const json_t *doc)
 {
     static const char *const order[] = {"bifurcation", "waterfall", "campbell", "regime_map",
-                                        "orbit"};
+                                        "continuation", "orbit"};
     for (size_t i = 0; i < sizeof order / sizeof order[0]; i++)
         if (json_object_get(doc, order[i]))
             return order[i];
+    if (json_object_get(doc, "periodic"))
+        return "multipliers";
     return "orbit";
 }
 

@@ -57,6 +57,17 @@ CAMPBELL = {"analysis": "campbell", "sweep": {"from": 0, "to": 3000, "step": 100
 REGIME_MAP = {"analysis": "regime_map", "attitude": "pitch", "rub": {"disk1": True, "disk2": True},
               "sweep": {"x": {"param": "speed", "values": [1200, 2400, 1800]},
                         "y": {"param": "G", "values": [4, 0]}}, "solver": FAST}
+LINEAR = {"type": "linear", "kxx": 2e7, "kyy": 2e7, "cxx": 2000, "cyy": 2000}
+PERIODIC = {"analysis": "periodic", "speed": 1000, "solver": {"transient_revs": 40}}
+CONTINUATION = {"analysis": "continuation", "speed": 2500, "attitude": "pitch", "G": 5,
+                "rub": {"disk1": True, "disk2": True},
+                "model": {"bearings": {"bearing1": LINEAR, "bearing2": LINEAR},
+                          "disks": {"disk1": {"rub": {"mu": 0}}, "disk2": {"rub": {"mu": 0}}}},
+                "sweep": {"param": "rub.delta", "from": 1.4e-5, "to": 1.7e-5, "step": 2e-7,
+                          "doubled": True}}   # a period doubling at 1.544e-5 m
+EXPONENTS = dict(RESPONSE, output={"lyapunov": 2})
+BIF_EXPONENTS = {"analysis": "bifurcation", "output": {"lyapunov": 2}, "solver": FAST,
+                 "sweep": {"param": "speed", "from": 1000, "to": 1200, "step": 100}}
 RESULTS = {}
 
 
@@ -118,7 +129,10 @@ def test_to_dataframe_equals_the_daemons_csv():
     c = client()
     for name, tables in (("RESPONSE", ["orbit", "spectrum", "peaks", "poincare", "rub"]),
                          ("BIFURCATION", [None, "failures"]), ("WATERFALL", [None]),
-                         ("CAMPBELL", [None])):
+                         ("CAMPBELL", [None]), ("REGIME_MAP", [None, "failures"]),
+                         ("PERIODIC", [None, "poincare"]),
+                         ("CONTINUATION", [None, "bifurcation_points", "multipliers"]),
+                         ("EXPONENTS", ["lyapunov"]), ("BIF_EXPONENTS", ["lyapunov"])):
         r = result(name)
         for t in tables:
             a = r.to_dataframe(t)
@@ -135,6 +149,19 @@ def test_to_dataframe_equals_the_daemons_csv():
                     check([("" if v is None or v != v else str(v)) for v in x]
                           == [("" if v != v else str(v)) for v in y], (name, t, col))
     check(len(result("BIFURCATION").to_dataframe("failures")) == 2)
+    # the stability tables hold the document's rows
+    br = result("CONTINUATION").to_dataframe()
+    cont = result("CONTINUATION")["continuation"]
+    check(list(br["branch"]).count("primary") == len(cont["values"]) and
+          list(br["branch"]).count("doubled") == len(cont["doubled"]["values"]) > 0, br["branch"])
+    bp = result("CONTINUATION").to_dataframe("bifurcation_points")
+    check(list(bp["type"]) == ["period-doubling"] and abs(bp["rub.delta [m]"][0] - 1.544e-5) < 1e-8,
+          bp)
+    fm = result("PERIODIC").to_dataframe()
+    check(list(fm.columns) == ["k", "re", "im", "modulus", "argument"] and
+          len(fm) == len(result("PERIODIC")["periodic"]["multipliers"]) and
+          fm["modulus"].is_monotonic_decreasing, fm.head())
+    check(len(result("BIF_EXPONENTS").to_dataframe("lyapunov")) == 3 * 2)
 
 
 def test_figures_returned_and_saved_as_png_pdf_svg():

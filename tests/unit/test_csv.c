@@ -1,7 +1,7 @@
 /* tests/unit/test_csv.c - api_result_csv (api/csv.c): each table's rows
  * and header, failed sweep points with their reason, null as an empty
  * field, quoting, LF line ends, numbers that read back exactly, the
- * default table per analysis, and the problems for a text that is not a
+ * default table per analysis (the stability results' too), and the problems for a text that is not a
  * result or lacks the table.  Most documents are written by hand so that
  * the expected CSV is known exactly; one comes from a real run. */
 #include <setjmp.h>
@@ -182,6 +182,76 @@ static void test_regime_map_and_sfd_tables(void **state)
     assert_csv(sfd, "sfd", "bearing,t [s],eps\nb1,0.5,0.1\nb1,0.75,0.25\nb2,0.5,0.5\n");
 }
 
+/* A continuation: one row per point of each branch (primary, then doubled;
+ * null stability empty), its bifurcations with the critical multiplier,
+ * and the largest multipliers per point; the branch is the default table. */
+static void test_continuation_tables(void **state)
+{
+    (void)state;
+    const char *doc =
+        "{\"schema\":\"rotor-result/1\",\"request\":{},\"continuation\":{"
+        "\"param\":\"rub.delta\",\"dof\":\"disk1.y\",\"period_revs\":80,"
+        "\"values\":[1.5e-5,1.6e-5],\"point\":[-1e-4,-2e-4],\"norm\":[3e-4,4e-4],"
+        "\"p2p\":[5e-5,6e-5],\"stable\":[true,null],\"unstable_count\":[0,1],"
+        "\"lambda1\":[-2.5,0.5],\"segment\":[0,0],\"iterations\":[0,4],"
+        "\"residual\":[1e-12,2e-11],\"multipliers\":[[{\"modulus\":0.5,\"argument\":0}],"
+        "[{\"modulus\":1.25,\"argument\":3.125},{\"modulus\":0.25,\"argument\":-1}]],"
+        "\"bifurcations\":[{\"param\":1.55e-5,\"type\":\"period-doubling\","
+        "\"multiplier\":{\"re\":-1,\"im\":0,\"modulus\":1,\"argument\":3.125},"
+        "\"between\":[0,1]}],\"segments\":1,\"end\":\"max_points reached\","
+        "\"doubled\":{\"values\":[1.56e-5],\"point\":[-3e-4],\"norm\":[5e-4],"
+        "\"p2p\":[7e-5],\"stable\":[false],\"unstable_count\":[2],\"lambda1\":[1.5],"
+        "\"segment\":[0],\"iterations\":[3],\"residual\":[3e-11],"
+        "\"multipliers\":[[{\"modulus\":2,\"argument\":0}]],\"bifurcations\":[]}}}";
+    const char *branch =
+        "branch,index,rub.delta [m],disk1.y [m],norm [m],p2p [m],stable,unstable_count,"
+        "lambda1 [1/s],segment,iterations,residual\n"
+        "primary,0,1.5e-05,-0.0001,0.0003,5e-05,true,0,-2.5,0,0,1e-12\n"
+        "primary,1,1.6e-05,-0.0002,0.0004,6e-05,,1,0.5,0,4,2e-11\n"
+        "doubled,0,1.56e-05,-0.0003,0.0005,7e-05,false,2,1.5,0,3,3e-11\n";
+    assert_csv(doc, NULL, branch);
+    assert_csv(doc, "continuation", branch);
+    assert_csv(doc, "bifurcation_points",
+               "branch,type,rub.delta [m],between_i,between_j,re,im,modulus,argument\n"
+               "primary,period-doubling,1.55e-05,0,1,-1,0,1,3.125\n");
+    assert_csv(doc, "multipliers",
+               "branch,index,rub.delta [m],k,modulus,argument\n"
+               "primary,0,1.5e-05,0,0.5,0\n"
+               "primary,1,1.6e-05,0,1.25,3.125\n"
+               "primary,1,1.6e-05,1,0.25,-1\n"
+               "doubled,0,1.56e-05,0,2,0\n");
+}
+
+/* A periodic orbit: its multipliers (the default table) and its points at
+ * each revolution of the period; Lyapunov exponents of a response and of
+ * each bifurcation point. */
+static void test_periodic_and_lyapunov_tables(void **state)
+{
+    (void)state;
+    const char *per =
+        "{\"schema\":\"rotor-result/1\",\"request\":{},\"periodic\":{\"period_revs\":2,"
+        "\"poincare\":[{\"node\":\"disk1\",\"x\":[1e-5,2e-5],\"y\":[-1e-5,-2e-5]}],"
+        "\"multipliers\":[{\"re\":-0.5,\"im\":0.25,\"modulus\":0.75,\"argument\":2.5},"
+        "{\"re\":0.125,\"im\":0,\"modulus\":0.125,\"argument\":0}]}}";
+    const char *mult = "k,re,im,modulus,argument\n0,-0.5,0.25,0.75,2.5\n1,0.125,0,0.125,0\n";
+    assert_csv(per, NULL, mult);
+    assert_csv(per, "multipliers", mult);
+    assert_csv(per, "poincare",
+               "node,revolution,x [m],y [m]\ndisk1,0,1e-05,-1e-05\ndisk1,1,2e-05,-2e-05\n");
+    const char *resp = "{\"schema\":\"rotor-result/1\",\"request\":{},\"orbit\":[],"
+                       "\"lyapunov\":{\"k\":2,\"exponents\":[-1.5,-3],\"errors\":[0.25,0.5]}}";
+    assert_csv(resp, "lyapunov", "k,exponent [1/s],error [1/s]\n0,-1.5,0.25\n1,-3,0.5\n");
+    const char *bif =
+        "{\"schema\":\"rotor-result/1\",\"request\":{},\"bifurcation\":{\"param\":\"G\","
+        "\"values\":[1,2],\"points\":[[1e-5],[]],\"regime\":[\"period-1\",\"failed\"],"
+        "\"period\":[1,0],\"p2p\":[1e-5,0],\"lyapunov\":{\"k\":1,"
+        "\"exponents\":[[-2.5],[]],\"errors\":[[0.5],[]]}}}";
+    assert_csv(bif, "lyapunov", "index,G,k,exponent [1/s],error [1/s]\n0,1,0,-2.5,0.5\n");
+    json_t *p = problem_of(RESPONSE, "multipliers");
+    assert_non_null(strstr(json_string_value(json_object_get(p, "detail")), "no table 'multipliers'"));
+    json_decref(p);
+}
+
 static void test_reals_read_back_exactly_in_shortest_form(void **state)
 {
     (void)state;
@@ -290,6 +360,8 @@ int main(void)
         cmocka_unit_test(test_waterfall_rows_and_parameter_units),
         cmocka_unit_test(test_campbell_null_is_an_empty_field),
         cmocka_unit_test(test_regime_map_and_sfd_tables),
+        cmocka_unit_test(test_continuation_tables),
+        cmocka_unit_test(test_periodic_and_lyapunov_tables),
         cmocka_unit_test(test_reals_read_back_exactly_in_shortest_form),
         cmocka_unit_test(test_not_a_result_is_a_400_problem),
         cmocka_unit_test(test_missing_table_lists_what_the_result_has),

@@ -35,9 +35,12 @@ PARAM_UNITS = {"speed": "rad/s", "maneuver.v": "m/s", "v": "m/s", "m": "kg", "Id
                "c": "N s/m", "kxx": "N/m", "kyy": "N/m", "kxy": "N/m", "kyx": "N/m",
                "cxx": "N s/m", "cyy": "N s/m", "cxy": "N s/m", "cyx": "N s/m", "L": "m",
                "R": "m", "r": "m", "E": "Pa", "rho": "kg/m^3", "g": "m/s^2", "x": "m",
-               "y": "m", "z0": "m", "alpha": "1/s", "beta": "s"}
+               "y": "m", "z0": "m", "alpha": "1/s", "beta": "s", "kx": "N/m", "ky": "N/m",
+               "cx": "N s/m", "cy": "N s/m", "z": "m", "p_cav": "Pa"}
 TABLES = ("orbit", "spectrum", "peaks", "poincare", "rub", "bifurcation", "waterfall",
-          "campbell", "failures")
+          "campbell", "regime_map", "sfd", "failures", "continuation", "bifurcation_points",
+          "multipliers", "lyapunov")
+SWEEPS = ("bifurcation", "waterfall", "campbell", "regime_map")
 
 
 def param_unit(param):
@@ -51,7 +54,10 @@ def param_unit(param):
         return "m" if param == "solver.bound" else ""
     if param.startswith(("output.", "maneuver.")):
         return ""
-    return PARAM_UNITS.get(param.rpartition(".")[2], "")
+    last = param.rpartition(".")[2]
+    if "sfd." in param and last in ("c", "mu"):   # a damper's clearance, oil viscosity
+        return "m" if last == "c" else "Pa s"
+    return PARAM_UNITS.get(last, "")
 
 
 def with_unit(name, unit):
@@ -151,10 +157,10 @@ class Result(dict):
         return [t for t in TABLES if self._rows(t) is not None]
 
     def default_table(self):
-        for t in ("bifurcation", "waterfall", "campbell"):
+        for t in SWEEPS + ("continuation",):
             if t in self:
                 return t
-        return "orbit"
+        return "multipliers" if "periodic" in self else "orbit"
 
     def table(self, name=None):
         """One table as an ordered {column: array or list}; name as in the
@@ -206,9 +212,12 @@ class Result(dict):
         return ["node", "component", "order", "freq [Hz]", "amp [m]", "label"], rows
 
     def _rows_poincare(self):
-        if not isinstance(self.get("poincare"), list):
+        pc = self.get("poincare")
+        if not isinstance(pc, list):   # a periodic orbit's points per revolution
+            pc = (self.get("periodic") or {}).get("poincare")
+        if not isinstance(pc, list):
             return None
-        rows = [(p.get("node"), k, x, y) for p in self["poincare"]
+        rows = [(p.get("node"), k, x, y) for p in pc
                 for k, (x, y) in enumerate(zip(p.get("x", []), p.get("y", [])))]
         return ["node", "revolution", "x [m]", "y [m]"], rows
 
@@ -273,14 +282,131 @@ class Result(dict):
         return ["mode", "whirl", "speed [rad/s]", "freq [rad/s]", "zeta", "whirl_index"], rows
 
     def _rows_failures(self):
-        if self.sweep is None:
+        sec = next((self[k] for k in SWEEPS if isinstance(self.get(k), dict)), None)
+        if sec is None:
             return None
         rows = [(f.get("index"), f.get("value")) + tuple(
             (f.get("problem") or {}).get(k) for k in ("cause", "where", "t", "speed", "whirl",
                                                       "detail"))
-            for f in self.failures]
-        return ["index", self._param_header(), "cause", "where", "at t [s]",
+            for f in sec.get("failures") or []]
+        return ["index", self._section_param_header(sec), "cause", "where", "at t [s]",
                 "at speed [rad/s]", "whirl", "detail"], rows
+
+    def _section_param_header(self, sec):
+        """A section's parameter with its unit: its own "param" (a regime
+        map's x axis), else the request's, else speed (as the CSV's)."""
+        p = (sec.get("param") or (sec.get("x") or {}).get("param")
+             or (self.request.get("sweep") or {}).get("param") or "speed")
+        return with_unit(p, param_unit(p))
+
+    def _rows_regime_map(self):
+        m = self.get("regime_map")
+        if not isinstance(m, dict):
+            return None
+        ax, ay = m.get("x") or {}, m.get("y") or {}
+        cols = ["regime", "period", "p2p", "contact_fraction", "max_normal_force",
+                "section_revs"]
+        header = ["index", with_unit(ax.get("param", ""), param_unit(ax.get("param", ""))),
+                  with_unit(ay.get("param", ""), param_unit(ay.get("param", ""))), "regime",
+                  "period", "p2p [m]", "contact_fraction", "max_normal_force [N]",
+                  "section_revs"]
+        if isinstance(m.get("lambda1"), list):
+            cols += ["lambda1", "lambda1_error", "regime_heuristic"]
+            header += ["lambda1 [1/s]", "lambda1_error [1/s]", "regime_heuristic"]
+        header.append("problem")
+        fails = {f.get("index"): f for f in m.get("failures") or []}
+        xs, ys = ax.get("values") or [], ay.get("values") or []
+        rows = []
+        for iy, y in enumerate(ys):
+            for ix, x in enumerate(xs):
+                c = iy * len(xs) + ix
+                fl = fails.get(c)
+                rows.append((c, x, y) + tuple(_cell(m.get(k), iy, ix) for k in cols) +
+                            (((fl.get("problem") or {}).get("detail") if fl else None),))
+        return header, rows
+
+    def _rows_sfd(self):
+        d = self.get("sfd")
+        if not isinstance(d, dict) or not d:
+            return None
+        rows = [(name, t, e) for name, o in d.items()
+                for t, e in zip(o.get("t") or [], o.get("eps") or [])]
+        return ["bearing", "t [s]", "eps"], rows
+
+    def _branches(self):
+        """The continuation's branches [(name, branch)]: primary, then doubled."""
+        c = self["continuation"]
+        out = [("primary", c)]
+        if isinstance(c.get("doubled"), dict):
+            out.append(("doubled", c["doubled"]))
+        return out
+
+    def _rows_continuation(self):
+        c = self.get("continuation")
+        if not isinstance(c, dict):
+            return None
+        cols = ["point", "norm", "p2p", "stable", "unstable_count", "lambda1", "segment",
+                "iterations", "residual"]
+        rows = [(name, i, v) + tuple(_at(b.get(k), i) for k in cols)
+                for name, b in self._branches() for i, v in enumerate(b.get("values") or [])]
+        header = ["branch", "index", self._section_param_header(c),
+                  with_unit(c.get("dof") or "point", "m"), "norm [m]", "p2p [m]", "stable",
+                  "unstable_count", "lambda1 [1/s]", "segment", "iterations", "residual"]
+        return header, rows
+
+    def _rows_bifurcation_points(self):
+        c = self.get("continuation")
+        if not isinstance(c, dict):
+            return None
+        rows = []
+        for name, b in self._branches():
+            for bp in b.get("bifurcations") or []:
+                between = bp.get("between") or []
+                mu = bp.get("multiplier") or {}
+                rows.append((name, bp.get("type"), bp.get("param"), _at(between, 0),
+                             _at(between, 1)) + tuple(mu.get(k) for k in
+                                                      ("re", "im", "modulus", "argument")))
+        return ["branch", "type", self._section_param_header(c), "between_i", "between_j",
+                "re", "im", "modulus", "argument"], rows
+
+    def _rows_multipliers(self):
+        per, c = self.get("periodic"), self.get("continuation")
+        if isinstance(per, dict):
+            rows = [(k, m.get("re"), m.get("im"), m.get("modulus"), m.get("argument"))
+                    for k, m in enumerate(per.get("multipliers") or [])]
+            return ["k", "re", "im", "modulus", "argument"], rows
+        if not isinstance(c, dict):
+            return None
+        rows = [(name, i, v, k, m.get("modulus"), m.get("argument"))
+                for name, b in self._branches() for i, v in enumerate(b.get("values") or [])
+                for k, m in enumerate(_at(b.get("multipliers"), i) or [])]
+        return ["branch", "index", self._section_param_header(c), "k", "modulus",
+                "argument"], rows
+
+    def _rows_lyapunov(self):
+        ly, b = self.get("lyapunov"), self.get("bifurcation")
+        if isinstance(ly, dict):
+            ex, er = ly.get("exponents") or [], ly.get("errors") or []
+            return (["k", "exponent [1/s]", "error [1/s]"],
+                    [(k, e, _at(er, k)) for k, e in enumerate(ex)])
+        bly = b.get("lyapunov") if isinstance(b, dict) else None
+        if not isinstance(bly, dict):
+            return None
+        ex, er = bly.get("exponents") or [], bly.get("errors") or []
+        rows = [(i, v, k, e, _at(_at(er, i), k))
+                for i, v in enumerate(b.get("values") or []) for k, e in enumerate(_at(ex, i) or [])]
+        return ["index", self._section_param_header(b), "k", "exponent [1/s]",
+                "error [1/s]"], rows
+
+
+def _at(seq, i):
+    """seq[i], or None when seq is no list or too short."""
+    return seq[i] if isinstance(seq, list) and 0 <= i < len(seq) else None
+
+
+def _cell(grid, iy, ix):
+    """grid[iy][ix] of a regime map's grid, or None."""
+    return _at(_at(grid, iy), ix)
 
 
 def load(path):
