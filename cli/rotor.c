@@ -31,7 +31,9 @@ static void usage(void)
                     "       rotor preset NAME   (paper, friswell-coaxial, twin-spool)\n"
                     "REQ.json and RESULT.json may be - for stdin.  --csv writes one table of\n"
                     "the result as CSV (T: orbit, spectrum, peaks, poincare, rub, bifurcation,\n"
-                    "waterfall, campbell, failures; default the analysis's main table).\n");
+                    "waterfall, campbell, regime_map, sfd, failures, continuation,\n"
+                    "bifurcation_points, multipliers, lyapunov; default the analysis's main\n"
+                    "table).\n");
 }
 
 static double now_s(void)

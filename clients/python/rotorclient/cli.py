@@ -25,6 +25,7 @@ import sys
 from . import batch as batch_mod
 from .client import DEFAULT_URL, Client
 from .errors import BadRequest, ConnectionFailed, RotordError
+from .result import TABLES
 
 
 def read_json(path):
@@ -249,8 +250,7 @@ def parser():
             s.add_argument("-o", "--output", help="write to this file")
             s.add_argument("--csv", action="store_true",
                            help="one table as CSV (GET ...?format=csv)")
-            s.add_argument("--table", help="with --csv: orbit, spectrum, peaks, poincare, rub, "
-                                           "bifurcation, waterfall, campbell, failures")
+            s.add_argument("--table", help="with --csv: " + ", ".join(TABLES))
         if name == "wait":
             s.add_argument("--timeout", type=float, help="give up after S seconds")
         s.set_defaults(fn=fn)
