@@ -1372,8 +1372,7 @@ async function showRuns(ids) {
     document.getElementById('downloads').hidden = !one;
     if (one) {
       const tables = document.getElementById('csv-table');
-      const have = ['orbit', 'spectrum', 'peaks', 'poincare', 'rub', 'bifurcation', 'waterfall', 'campbell', 'regime_map', 'failures']
-        .filter(t => (t === 'peaks' ? shownRuns[0].r.spectrum : t === 'failures' ? sweepOf(shownRuns[0].r) : shownRuns[0].r[t]));
+      const have = csvTables(shownRuns[0].r);
       tables.replaceChildren(...have.map(t => new Option(t, t)));
     }
     renderRuns();
@@ -1382,6 +1381,24 @@ async function showRuns(ids) {
   } catch (err) {
     setFormMessage('result: ' + err.message, true);
   }
+}
+
+/* The CSV tables a result has (docs/api.md, "CSV"; api/csv.c decides the
+ * same way), the analysis's main table first. */
+function csvTables(r) {
+  const has = {
+    orbit: r.orbit, spectrum: r.spectrum, peaks: r.spectrum,
+    poincare: r.poincare || (r.periodic && r.periodic.poincare), rub: r.rub,
+    bifurcation: r.bifurcation, waterfall: r.waterfall, campbell: r.campbell, regime_map: r.regime_map,
+    sfd: r.sfd && Object.keys(r.sfd).length, failures: sweepOf(r),
+    continuation: r.continuation, bifurcation_points: r.continuation,
+    multipliers: r.periodic || r.continuation,
+    lyapunov: r.lyapunov || (r.bifurcation && r.bifurcation.lyapunov),
+  };
+  const names = Object.keys(has).filter(t => has[t]);
+  const main = ['bifurcation', 'waterfall', 'campbell', 'regime_map', 'continuation'].find(t => r[t]) ||
+    (r.periodic ? 'multipliers' : 'orbit');
+  return names.includes(main) ? [main].concat(names.filter(t => t !== main)) : names;
 }
 
 /* #job=ID shows one result, #compare=ID,ID,... overlays several. */

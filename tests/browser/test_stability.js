@@ -171,6 +171,9 @@ async function main() {
       speed: 1000, attitude: 'pitch', G: 5, rub: NORUB, solver: { transient_revs: 40, period_revs: 80 } }), JSON.stringify(preq));
     const pf = await submitted('floquet');
     check('a periodic orbit submitted from the form gets its Floquet chart', Number(await pf.getAttribute('data-points')) > 10);
+    const csvOptions = () => page.$$eval('#csv-table option', os => os.map(o => o.value).join(' '));
+    const pcsv = await csvOptions();
+    check('its CSV tables: the multipliers first, the orbit\'s points', pcsv === 'multipliers poincare', pcsv);
 
     await page.selectOption('select[name=analysis]', 'continuation');
     check('continuation: the swept speed is greyed out, max points and doubled shown',
@@ -195,6 +198,8 @@ async function main() {
       stable: s.querySelectorAll('path.stable').length }));
     check('a continuation submitted from the form gets its branch chart', /^Continuation \(T = 80 rev\)/.test(cinfo.title) &&
       cinfo.points >= 3 && cinfo.stable >= 1, JSON.stringify(cinfo));
+    const ccsv = await csvOptions();
+    check('its CSV tables: the branch, its bifurcations, its multipliers', ccsv === 'continuation bifurcation_points multipliers', ccsv);
     check('no script errors', pageErrors.length === 0, pageErrors.join('; '));
     console.log('screenshot ' + shot);
   } finally {
