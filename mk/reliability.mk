@@ -1,7 +1,7 @@
 # Reliability targets (included by the Makefile): fuzzing, ThreadSanitizer,
 # valgrind, the long soak.  docs/reliability.md says what each one proves.
 #
-#   make fuzz [FUZZ_SECONDS=60] [FUZZERS="fuzz_request fuzz_http fuzz_result"]
+#   make fuzz [FUZZ_SECONDS=60] [FUZZERS="fuzz_request fuzz_http fuzz_result fuzz_csv"]
 #       libFuzzer + ASan + UBSan harnesses of tests/fuzz/ built in build-fuzz/,
 #       each run for FUZZ_SECONDS on its corpus (tests/fuzz/corpus/<name>/,
 #       new inputs go to build-fuzz/corpus/<name>/), crashes in build-fuzz/crash/.
@@ -14,7 +14,7 @@
 #                   largest accepted response's peak memory; prints the figures.
 
 FUZZ_SECONDS ?= 60
-FUZZERS      ?= fuzz_request fuzz_http fuzz_result
+FUZZERS      ?= fuzz_request fuzz_http fuzz_result fuzz_csv
 FUZZ_BUILD   := build-fuzz
 FUZZ_SAN     := -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer \
                 -fno-sanitize-recover=all
@@ -31,6 +31,9 @@ $(BUILD)/fuzz/fuzz_request: $(BUILD)/obj/tests/fuzz/fuzz_request.o $(BUILD)/libr
 	@mkdir -p $(dir $@)
 	$(FUZZ_LINK) $(API_LIBS) $(MATH_LIBS)
 $(BUILD)/fuzz/fuzz_result: $(BUILD)/obj/tests/fuzz/fuzz_result.o $(BUILD)/librotorapi.a $(BUILD)/librotorcore.a
+	@mkdir -p $(dir $@)
+	$(FUZZ_LINK) $(API_LIBS) $(MATH_LIBS)
+$(BUILD)/fuzz/fuzz_csv: $(BUILD)/obj/tests/fuzz/fuzz_csv.o $(BUILD)/librotorapi.a $(BUILD)/librotorcore.a
 	@mkdir -p $(dir $@)
 	$(FUZZ_LINK) $(API_LIBS) $(MATH_LIBS)
 # The HTTP harness runs the daemon's HTTP layer, queue, workers and store
