@@ -134,11 +134,11 @@ rotor_status rotor_spectrum_compute(const double *signal, int n, double dt, doub
             goto done;
         }
         int j = 0;
+        const double bin = out->f_rot_hz > 0 ? out->df_hz / out->f_rot_hz : 0;
         for (int k = 1; k + 1 < nb && k <= n / 2 - 1; k++)
             if (out->amp[k] > out->amp[k - 1] && out->amp[k] >= out->amp[k + 1] &&
                 out->amp[k] >= 1e-3 * top) {
                 double f = k * out->df_hz;
-                double bin = out->f_rot_hz > 0 ? out->df_hz / out->f_rot_hz : 0;
                 all[j++] = (rotor_peak){.order = rotor_spectrum_bin_order(bin, k),
                                         .freq_hz = f, .amp = out->amp[k]};
             }
