@@ -41,14 +41,14 @@ struct rotor_integrator {
     const rotor_system *sys;
     rotor_run run;
     int n, n_conn, m;
-    rotor_conn conn[ROTOR_MAX_CONNS];
+    rotor_conn *conn;   /* n_conn of them (a step changes their phase) */
     double speed, dt;
     double a0, a1, a2, a3, a4, a5, dtg0, dtg1;   /* Newmark coefficients */
     double *P;       /* K_eff^-1 [a0 M + a1 D | a2 M + a4 D | a3 M + a5 D], n x 3n,
                         stored by columns (see dense_axpy_columns) */
     double *W;       /* K_eff^-1 B^T, n x m, stored by columns */
-    double S[MAX_M * MAX_M];
-    double St[MAX_M * MAX_M];   /* S by columns (newton_system.St) */
+    double *S;       /* m x m: B K_eff^-1 B^T, row-major */
+    double *St;      /* S by columns (newton_system.St) */
     double *kf;      /* K_eff^-1 f_const */
     int n_group;
     unbalance_group group[ROTOR_MAX_SHAFTS];
@@ -96,6 +96,9 @@ struct rotor_integrator {
 
 static void integrator_release(rotor_integrator *it)
 {
+    free(it->conn);
+    free(it->S);
+    free(it->St);
     free(it->AB);
     free(it->bpiv);
     free(it->perm);
@@ -496,6 +499,9 @@ rotor_status rotor_integrator_create(const rotor_system *sys, const rotor_run *r
         st = rotor_fail(err, ROTOR_EINVAL, "newmark", "too many nonlinear connections");
         goto fail;
     }
+    it->conn = malloc(sizeof *it->conn * (size_t)(n_all > 0 ? n_all : 1));
+    if (!it->conn)
+        goto oom;
     for (int c = 0; c < n_all; c++) {
         if (run->linear_bearings && all[c].kind->at_rest) {
             linearise_conn(it, &all[c]);
@@ -508,7 +514,9 @@ rotor_status rotor_integrator_create(const rotor_system *sys, const rotor_run *r
     it->m = 2 * it->n_conn;
     int m = it->m;
     it->W = dense_alloc(n, m > 0 ? m : 1);
-    if (!it->W)
+    it->S = dense_alloc(m > 0 ? m : 1, m > 0 ? m : 1);
+    it->St = dense_alloc(m > 0 ? m : 1, m > 0 ? m : 1);
+    if (!it->W || !it->S || !it->St)
         goto oom;
 
     /* unbalance (eq. 28) grouped by the spin of each disk's shaft (s12) */
@@ -1062,6 +1070,7 @@ rotor_status rotor_integrator_reset(rotor_integrator *it, const double *x, const
 struct integrator_snapshot {
     rotor_integrator it;   /* every member (the arrays it points to are the run's) */
     double *xva;           /* the state, 3n */
+    rotor_conn *conn;      /* the connections (their phase), n_conn */
 };
 
 integrator_snapshot *integrator_snapshot_alloc(const rotor_integrator *it)
@@ -1070,8 +1079,9 @@ integrator_snapshot *integrator_snapshot_alloc(const rotor_integrator *it)
     if (!s)
         return NULL;
     s->xva = dense_alloc(3 * it->n, 1);
-    if (!s->xva) {
-        free(s);
+    s->conn = malloc(sizeof *s->conn * (size_t)(it->n_conn > 0 ? it->n_conn : 1));
+    if (!s->xva || !s->conn) {
+        integrator_snapshot_free(s);
         return NULL;
     }
     return s;
@@ -1082,6 +1092,7 @@ void integrator_snapshot_free(integrator_snapshot *s)
     if (!s)
         return;
     free(s->xva);
+    free(s->conn);
     free(s);
 }
 
@@ -1089,6 +1100,7 @@ void integrator_save(const rotor_integrator *it, integrator_snapshot *s)
 {
     s->it = *it;
     memcpy(s->xva, it->xva, sizeof(double) * 3 * (size_t)it->n);
+    memcpy(s->conn, it->conn, sizeof *it->conn * (size_t)it->n_conn);
 }
 
 /* Everything a step changes comes back; the scratch the tangent and lift
@@ -1103,6 +1115,7 @@ void integrator_restore(rotor_integrator *it, const integrator_snapshot *s)
     it->Mchol = Mchol;
     it->lrhs = lrhs;
     memcpy(it->xva, s->xva, sizeof(double) * 3 * (size_t)it->n);
+    memcpy(it->conn, s->conn, sizeof *it->conn * (size_t)it->n_conn);
 }
 
 /* ---- accessors ------------------------------------------------------------------- */

@@ -70,6 +70,18 @@ static void record_sfd(const rotor_integrator *it, const rotor_model *md, long i
     }
 }
 
+/* A record buffer of n doubles, not zeroed: every sample is written before
+ * it is read (readers stop at n_samples and n_poincare), and a record the
+ * auto protocol ends early then touches only the pages it wrote.  calloc
+ * would clear all of it: a sweep point that records 8 of its 128
+ * revolutions paid ~128 page faults for two 256 KB arrays that glibc had
+ * trimmed off the heap after the point before (12% of a rub-free auto
+ * bifurcation). */
+static double *record_alloc(long n)
+{
+    return malloc(sizeof(double) * (size_t)(n > 0 ? n : 1));
+}
+
 rotor_status rotor_response_run(const rotor_system *sys, const rotor_run *run,
                                 const rotor_state *init, rotor_response *out,
                                 const volatile int *cancel, rotor_progress_fn progress,
@@ -117,7 +129,7 @@ rotor_status response_run_observed(const rotor_system *sys, const rotor_run *run
     out->dt = dt;
     out->t0 = rec0 * dt;
     out->n_poincare = sv->record_revs;
-    out->poincare = dense_alloc(sv->record_revs, n);
+    out->poincare = record_alloc((long)sv->record_revs * n);
     out->x_end = dense_alloc(n, 1);
     out->v_end = dense_alloc(n, 1);
     if (!out->poincare || !out->x_end || !out->v_end) {
@@ -125,8 +137,8 @@ rotor_status response_run_observed(const rotor_system *sys, const rotor_run *run
         goto done;
     }
     for (int o = 0; o < run->n_out; o++) {
-        out->x[o] = dense_alloc(out->n_samples, 1);
-        out->y[o] = dense_alloc(out->n_samples, 1);
+        out->x[o] = record_alloc(out->n_samples);
+        out->y[o] = record_alloc(out->n_samples);
         if (!out->x[o] || !out->y[o]) {
             st = rotor_fail(err, ROTOR_ENOMEM, "rotor_response_run", "out of memory");
             goto done;
@@ -141,7 +153,7 @@ rotor_status response_run_observed(const rotor_system *sys, const rotor_run *run
             continue;
         rotor_sfd_stats *sf = &out->sfd[ch->index];
         sf->active = 1;
-        sf->eps = dense_alloc(out->n_samples, 1);
+        sf->eps = record_alloc(out->n_samples);
         if (!sf->eps) {
             st = rotor_fail(err, ROTOR_ENOMEM, "rotor_response_run", "out of memory");
             goto done;
