@@ -140,6 +140,12 @@ static void put_header_unit(FILE *f, const char *name, const char *unit)
     put_text(f, buf);
 }
 
+/* A parameter's column header: "speed [rad/s]", "G". */
+static void put_param_header(FILE *f, const char *param)
+{
+    put_header_unit(f, param, param_unit(param));
+}
+
 /* ---- tables ---------------------------------------------------------------- */
 
 /* Each table writer checks that the document has its section first;
@@ -335,7 +341,7 @@ static table_status table_bifurcation(FILE *f, const json_t *doc)
         return TABLE_OK;
     const char *param = sweep_param(doc, b), *dof = str_member(b, "dof");
     fputs("index,", f);
-    put_header_unit(f, param, param_unit(param));
+    put_param_header(f, param);
     fputs(",regime,period,p2p [m],point,", f);
     put_header_unit(f, dof[0] ? dof : "value", "m");
     fputs(",problem\n", f);
@@ -410,9 +416,9 @@ static table_status table_regime_map(FILE *f, const json_t *doc)
     const char *px = str_member(ax, "param"), *py = str_member(ay, "param");
     const json_t *xs = array_member(ax, "values"), *ys = array_member(ay, "values");
     fputs("index,", f);
-    put_header_unit(f, px, param_unit(px));
+    put_param_header(f, px);
     sep(f);
-    put_header_unit(f, py, param_unit(py));
+    put_param_header(f, py);
     int lyap = array_member(mp, "lambda1") != NULL;
     fputs(",regime,period,p2p [m],contact_fraction,max_normal_force [N],section_revs", f);
     fputs(lyap ? ",lambda1 [1/s],lambda1_error [1/s],regime_heuristic,problem\n" : ",problem\n",
@@ -457,7 +463,7 @@ static table_status table_waterfall(FILE *f, const json_t *doc)
     const json_t *vals = array_member(w, "values"), *ord = array_member(w, "order"),
                  *amp = array_member(w, amp_key);
     fputs("index,", f);
-    put_header_unit(f, param, param_unit(param));
+    put_param_header(f, param);
     fputs(",order,", f);
     put_header_unit(f, amp_key, "m");
     fputs(",problem\n", f);
@@ -554,7 +560,7 @@ static table_status table_continuation(FILE *f, const json_t *doc)
         return TABLE_OK;
     const char *param = sweep_param(doc, c), *dof = str_member(c, "dof");
     fputs("branch,index,", f);
-    put_header_unit(f, param, param_unit(param));
+    put_param_header(f, param);
     sep(f);
     put_header_unit(f, dof[0] ? dof : "point", "m");
     fputs(",norm [m],p2p [m],stable,unstable_count,lambda1 [1/s],segment,iterations,"
@@ -592,7 +598,7 @@ static table_status table_bifurcation_points(FILE *f, const json_t *doc)
         return TABLE_OK;
     const char *param = sweep_param(doc, c);
     fputs("branch,type,", f);
-    put_header_unit(f, param, param_unit(param));
+    put_param_header(f, param);
     fputs(",between_i,between_j,re,im,modulus,argument\n", f);
     const json_t *br[2];
     const char *names[2];
@@ -644,7 +650,7 @@ static table_status table_multipliers(FILE *f, const json_t *doc)
         return TABLE_OK;
     const char *param = sweep_param(doc, c);
     fputs("branch,index,", f);
-    put_header_unit(f, param, param_unit(param));
+    put_param_header(f, param);
     fputs(",k,modulus,argument\n", f);
     const json_t *br[2];
     const char *names[2];
@@ -696,7 +702,7 @@ static table_status table_lyapunov(FILE *f, const json_t *doc)
         return TABLE_OK;
     const char *param = sweep_param(doc, b);
     fputs("index,", f);
-    put_header_unit(f, param, param_unit(param));
+    put_param_header(f, param);
     fputs(",k,exponent [1/s],error [1/s]\n", f);
     const json_t *vals = array_member(b, "values"), *ex = array_member(bly, "exponents"),
                  *er = array_member(bly, "errors");
@@ -726,7 +732,7 @@ static table_status table_failures(FILE *f, const json_t *doc)
         return TABLE_OK;
     const char *param = sweep_param(doc, sec);
     fputs("index,", f);
-    put_header_unit(f, param, param_unit(param));
+    put_param_header(f, param);
     fputs(",cause,where,at t [s],at speed [rad/s],whirl,detail\n", f);
     size_t k;
     const json_t *fl;
