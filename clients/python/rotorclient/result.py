@@ -64,6 +64,11 @@ def with_unit(name, unit):
     return "%s [%s]" % (name, unit) if unit else name
 
 
+def param_header(param):
+    """A parameter's column header: "speed [rad/s]", "G"."""
+    return with_unit(param, param_unit(param))
+
+
 def array(values):
     """A float array (numpy; None -> NaN), or the list itself without numpy."""
     if _np is None:
@@ -228,9 +233,6 @@ class Result(dict):
                 for d, r in self["rub"].items()]
         return ["disk", "contact_fraction", "max_normal_force [N]"], rows
 
-    def _param_header(self):
-        return with_unit(self.param, param_unit(self.param))
-
     def _failure(self, i):
         for f in self.failures:
             if f.get("index") == i:
@@ -251,7 +253,7 @@ class Result(dict):
                 rows.extend(base + (k, p, detail) for k, p in enumerate(pts))
             else:
                 rows.append(base + (None, None, detail))
-        header = ["index", self._param_header(), "regime", "period", "p2p [m]", "point",
+        header = ["index", self._section_param_header(b), "regime", "period", "p2p [m]", "point",
                   with_unit(b.get("dof") or "value", "m"), "problem"]
         return header, rows
 
@@ -269,7 +271,7 @@ class Result(dict):
                 rows.extend((i, v, o, a, detail) for o, a in zip(w["order"], row))
             else:
                 rows.append((i, v, None, None, detail))
-        return ["index", self._param_header(), "order", with_unit(key, "m"), "problem"], rows
+        return ["index", self._section_param_header(w), "order", with_unit(key, "m"), "problem"], rows
 
     def _rows_campbell(self):
         c = self.get("campbell")
@@ -297,7 +299,7 @@ class Result(dict):
         map's x axis), else the request's, else speed (as the CSV's)."""
         p = (sec.get("param") or (sec.get("x") or {}).get("param")
              or (self.request.get("sweep") or {}).get("param") or "speed")
-        return with_unit(p, param_unit(p))
+        return param_header(p)
 
     def _rows_regime_map(self):
         m = self.get("regime_map")
@@ -306,8 +308,8 @@ class Result(dict):
         ax, ay = m.get("x") or {}, m.get("y") or {}
         cols = ["regime", "period", "p2p", "contact_fraction", "max_normal_force",
                 "section_revs"]
-        header = ["index", with_unit(ax.get("param", ""), param_unit(ax.get("param", ""))),
-                  with_unit(ay.get("param", ""), param_unit(ay.get("param", ""))), "regime",
+        header = ["index", param_header(ax.get("param", "")), param_header(ay.get("param", "")),
+                  "regime",
                   "period", "p2p [m]", "contact_fraction", "max_normal_force [N]",
                   "section_revs"]
         if isinstance(m.get("lambda1"), list):
