@@ -8,6 +8,7 @@
 #include "core/internal.h"
 #include "tests/unit/fixtures.h"
 
+#include <complex.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdlib.h>
@@ -303,6 +304,85 @@ static void test_gyroscopic_split_rigid_disk_limit(void **state)
     if (fabs(split - expect) > 0.01 * expect)
         fail_msg("split %.6g rad/s, rigid-disk limit %.6g rad/s", split, expect);
     rotor_system_free(s);
+}
+
+/* A rigid rotor (a stiff shaft, a disk at mid-span, two equal linear
+ * bearings k, c at its ends) translates in its cylindrical mode as one mass
+ * M: with the bearings' cross-coupled stiffness kxy = q = -kyx and damping
+ * cxy = d = -cyx, z = x + iy obeys M z'' + 2(c - i d) z' + 2(k - i q) z = 0
+ * (the force on the shaft is -K x - C v, row x = [kxx kxy]).  Forward
+ * whirl is the root with Im > 0, backward the conjugate of the one with
+ * Im < 0.  q > 0 feeds the forward mode (zero damping at q = c w,
+ * w^2 = 2k/M), d > 0 stiffens it; transposing a cross term swaps the two
+ * whirls, and this test fails. */
+static void test_cross_coupled_bearing_whirl_and_threshold(void **state)
+{
+    (void)state;
+    const double k = 1e6, c = 200, rho = 7850, R = 0.03, L = 0.1, md = 20;
+    rotor_model m;
+    rotor_model_empty(&m);
+    rotor_element els[4];
+    for (int i = 0; i < 4; i++)
+        els[i] = (rotor_element){.L = L, .R = R};
+    /* 1e4 times steel's E: the shaft is 5e5 times stiffer than the bearings
+     * (the frequencies 1e-6 below the rigid limit) */
+    rotor_model_add_shaft(&m, "shaft", 2.07e15, rho, 0, 1, els, 4);
+    m.n_disks = 1;
+    m.disks[0] = (rotor_disk){.name = "disk1", .node = 3, .m = md, .Id = 0.1, .Ip = 0.2};
+    m.n_bearings = 2;
+    m.damping = ROTOR_DAMPING_ALPHA_BETA;
+    m.g = 0;
+    double M = md + rho * M_PI * R * R * 4 * L, w = sqrt(2 * k / M);
+    const double qs[] = {0.25, 0.5, 1, 1.5};
+    for (int t = 0; t < 5; t++) {
+        /* t = 4: cross damping alone, d = 0.25 c */
+        double q = t < 4 ? qs[t] * c * w : 0, d = t < 4 ? 0 : 0.25 * c;
+        for (int b = 0; b < 2; b++)
+            m.bearings[b] = (rotor_bearing){.node = b == 0 ? 1 : 5,
+                                            .type = ROTOR_BEARING_LINEAR, .outer_shaft = -1,
+                                            .kxx = k, .kyy = k, .kxy = q, .kyx = -q,
+                                            .cxx = c, .cyy = c, .cxy = d, .cyx = -d};
+        rotor_system *s = make(&m);
+        rotor_campbell_mode modes[8];
+        int nm;
+        rotor_error err;
+        assert_int_equal(rotor_campbell_point(s, 0, NULL, 8, modes, NULL, &nm, &err), ROTOR_OK);
+        /* the analytic roots of the forward factor */
+        double complex b2 = 2 * (c - I * d), c0 = 2 * (k - I * q);
+        double complex disc = csqrt(b2 * b2 - 4 * M * c0);
+        double complex r1 = (-b2 + disc) / (2 * M), r2 = (-b2 - disc) / (2 * M);
+        double complex lf = cimag(r1) > 0 ? r1 : r2, lb = conj(cimag(r1) > 0 ? r2 : r1);
+        const rotor_campbell_mode *fw = NULL, *bw = NULL;
+        for (int i = 0; i < nm; i++) {
+            if (fabs(modes[i].freq - w) > 0.2 * w)
+                continue;   /* the conical pair is at 2.3 w */
+            if (modes[i].whirl > 0.5)
+                fw = &modes[i];
+            else if (modes[i].whirl < -0.5)
+                bw = &modes[i];
+        }
+        if (!fw || !bw)
+            fail_msg("case %d: no forward/backward cylindrical pair near %.6g rad/s", t, w);
+        double zf = -creal(lf) / cabs(lf), zb = -creal(lb) / cabs(lb);
+        print_message("measured: cross-coupled case %d: forward %.6f rad/s zeta %.3e "
+                      "(analytic %.6f, %.3e), backward %.6f zeta %.3e (%.6f, %.3e)\n",
+                      t, fw->freq, fw->zeta, cimag(lf), zf, bw->freq, bw->zeta, cimag(lb), zb);
+        if (fabs(fw->freq - cimag(lf)) > 5e-6 * w || fabs(fw->zeta - zf) > 5e-6 ||
+            fabs(bw->freq - cimag(lb)) > 5e-6 * w || fabs(bw->zeta - zb) > 5e-6)
+            fail_msg("case %d: forward %.8g rad/s zeta %.6g (analytic %.8g, %.6g), backward "
+                     "%.8g zeta %.6g (%.8g, %.6g)", t, fw->freq, fw->zeta, cimag(lf), zf,
+                     bw->freq, bw->zeta, cimag(lb), zb);
+        /* the threshold: stable below, neutral at, unstable above c w */
+        if (t == 1 && !(fw->zeta > 0 && fw->zeta < bw->zeta))
+            fail_msg("q = c w / 2: the forward mode should be the less damped, still stable");
+        if (t == 2 && fabs(fw->zeta) > 1e-6)
+            fail_msg("q = c w: forward zeta %.3g, should be 0", fw->zeta);
+        if (t == 3 && !(fw->zeta < 0))
+            fail_msg("q = 1.5 c w: the forward mode should be unstable (zeta %.3g)", fw->zeta);
+        if (t == 4 && !(fw->freq > bw->freq))
+            fail_msg("d > 0 should stiffen the forward whirl");
+        rotor_system_free(s);
+    }
 }
 
 /* Test 5c: the first forward critical speed of a linear-bearing rotor
@@ -696,6 +776,7 @@ int main(void)
         cmocka_unit_test(test_campbell_at_rest_equals_modal),
         cmocka_unit_test(test_campbell_forward_rises_backward_falls),
         cmocka_unit_test(test_gyroscopic_split_rigid_disk_limit),
+        cmocka_unit_test(test_cross_coupled_bearing_whirl_and_threshold),
         cmocka_unit_test(test_critical_speed_matches_response_peak),
         cmocka_unit_test(test_sweep_threads_bitwise_equal),
         cmocka_unit_test(test_continuation_carries_the_state),
