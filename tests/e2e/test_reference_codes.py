@@ -1,0 +1,144 @@
+"""rotord against a public rotordynamics code: reference numbers published
+in the test suite of ROSS (Rotordynamic Open Source Software, Petrobras;
+ross/tests/test_rotor_assembly.py: test_evals_sorted_rotor2,
+test_campbell, test_static_analysis_rotor3). Only the numbers are taken;
+the models are rebuilt here as rotord requests.
+
+The rotors: steel shafts of 0.25 m Timoshenko elements, diameter 0.05 m
+(ROSS's steel: E = 211 GPa, G = 81.2 GPa, so nu = E / 2G - 1, rho = 7810);
+disks from geometry (width 0.07 m, bore 0.05 m, outer diameter 0.28 or
+0.35 m: m = rho pi/4 (D^2 - d^2) w, Ip = m (D^2 + d^2) / 8,
+Id = Ip / 2 + m w^2 / 12); linear bearings without damping at the shaft
+ends. ROSS's nodes count from 0, rotord's from 1.
+
+- rotor2: 2 elements, the 0.28 m disk at mid-span, bearings 1e6 N/m: the
+  undamped frequencies at rest.
+- rotor3: 6 elements, the disks at ROSS nodes 2 and 4, bearings kxx = 1e6,
+  kyy = 0.8e6 N/m: the Campbell diagram at 0, 150 and 300 rad/s (the five
+  lowest bending modes; ROSS's 6-DOF model also lists an axial mode at
+  650.41 rad/s, which a lateral model does not have), and the static
+  deflection under gravity (shaft and disks, g = 9.8065 as ROSS) measured
+  from the line through the bearings.
+
+Stdlib only."""
+import json
+import math
+import os
+import subprocess
+import tempfile
+import traceback
+
+BUILD = os.environ.get("ROTOR_BUILD", os.path.join(os.path.dirname(__file__), "..", "..", "build"))
+ROTOR = os.path.join(BUILD, "rotor")
+
+RHO, E, G_SHEAR = 7810.0, 211e9, 81.2e9
+NU = E / (2 * G_SHEAR) - 1
+
+
+def check(cond, what=""):
+    if not cond:
+        raise AssertionError(str(what)[:2000])
+
+
+def run(req):
+    with tempfile.TemporaryDirectory() as d:
+        src, out = os.path.join(d, "req.json"), os.path.join(d, "out.json")
+        with open(src, "w") as f:
+            json.dump(req, f)
+        p = subprocess.run([ROTOR, "run", src, "-o", out], capture_output=True, timeout=120)
+        check(p.returncode == 0, p.stderr.decode())
+        with open(out) as f:
+            return json.load(f)
+
+
+def disk(od, node):
+    w, bore = 0.07, 0.05
+    m = RHO * math.pi / 4 * (od ** 2 - bore ** 2) * w
+    ip = m * (od ** 2 + bore ** 2) / 8
+    return {"node": node, "m": m, "Id": ip / 2 + m * w ** 2 / 12, "Ip": ip}
+
+
+def model(n_el, disks, kxx, kyy, beam="timoshenko"):
+    bearings = {}
+    for name, node in (("b1", 1), ("b2", n_el + 1)):
+        bearings[name] = {"type": "linear", "node": node, "kxx": kxx, "kyy": kyy,
+                          "cxx": 0, "cyy": 0}
+    return {"shaft": {"E": E, "rho": RHO, "beam": beam, "nu": NU,
+                      "elements": [{"L": 0.25, "R": 0.025}] * n_el},
+            "disks": disks, "bearings": bearings,
+            "damping": {"alpha": 0, "beta": 0}, "g": 9.8065, "shaft_gravity": True}
+
+
+def campbell(mdl, speeds):
+    r = run({"analysis": "campbell", "preset": "none", "model": mdl,
+             "sweep": {"param": "speed", "values": speeds}})
+    modes = r["campbell"]["modes"]
+    return [sorted(m["freq"][j] for m in modes) for j in range(len(speeds))]
+
+
+def rel(a, b):
+    return abs(a - b) / abs(b)
+
+
+def test_rotor2_frequencies_at_rest():
+    # test_evals_sorted_rotor2: each bending frequency twice (x and y)
+    ross = [215.3707255735, 598.0247411492, 3956.2249777612]
+    mdl = model(2, {"d1": disk(0.28, 2)}, 1e6, 1e6)
+    f = campbell(mdl, [0])[0]
+    err = max(rel(f[2 * i + t], ross[i]) for i in range(3) for t in range(2))
+    print("measured: ROSS rotor2 at rest, largest relative difference %.1e" % err)
+    check(err < 1e-8, (f[:6], ross))
+    # the shear term matters at the third mode: a Rayleigh beam is 1.3% off
+    fr = campbell(model(2, {"d1": disk(0.28, 2)}, 1e6, 1e6, beam="rayleigh"), [0])[0]
+    check(rel(fr[4], ross[2]) > 5e-3, fr[4])
+
+
+def test_rotor3_campbell():
+    # test_campbell (rotor4 = rotor3 built from sections), bending modes only
+    ross = [[82.65303734, 86.65811435, 254.52047828, 274.31285391, 679.48903239],
+            [82.60929602, 86.68625235, 251.70037114, 276.87787937, 652.85679897],
+            [82.48132723, 86.76734307, 245.49092844, 282.33294699, 614.05536277]]
+    mdl = model(6, {"d1": disk(0.28, 3), "d2": disk(0.35, 5)}, 1e6, 0.8e6)
+    f = campbell(mdl, [0, 150, 300])
+    err = max(rel(f[j][i], ross[j][i]) for j in range(3) for i in range(5))
+    print("measured: ROSS rotor3 Campbell at 0, 150, 300 rad/s, largest relative "
+          "difference %.1e" % err)
+    check(err < 1e-8, (f, ross))
+
+
+def test_rotor3_static_deflection():
+    # test_static_analysis_rotor3: the deformation at the disks' nodes
+    ross = {"d1": -7.884209e-04, "d2": -8.085602e-04}
+    mdl = model(6, {"d1": disk(0.28, 3), "d2": disk(0.35, 5)}, 1e6, 0.8e6)
+    mdl["damping"] = {"zeta1": 0.01, "zeta2": 0.01}
+    r = run({"analysis": "response", "preset": "none", "model": mdl, "speed": 100,
+             "solver": {"transient_revs": 0, "record_revs": 8}})
+    st = r["model"]["static"]
+    b1, b2 = st["b1"]["y"], st["b2"]["y"]
+    err = 0
+    for name, z in (("d1", 0.5), ("d2", 1.0)):
+        y = st[name]["y"] - (b1 + (b2 - b1) * z / 1.5)
+        err = max(err, rel(y, ross[name]))
+        check(st[name]["x"] == 0, st[name])
+    print("measured: ROSS rotor3 static deflection, largest relative difference %.1e" % err)
+    check(err < 1e-6, (st, ross))
+
+
+def main():
+    passed = failed = 0
+    for name, fn in sorted(globals().items()):
+        if name.startswith("test_") and callable(fn):
+            try:
+                fn()
+                passed += 1
+                print("ok   " + name)
+            except Exception:
+                failed += 1
+                print("FAIL " + name)
+                traceback.print_exc()
+    print("%d passed, %d failed" % (passed, failed))
+    raise SystemExit(1 if failed else 0)
+
+
+if __name__ == "__main__":
+    main()
