@@ -19,6 +19,11 @@ ends. ROSS's nodes count from 0, rotord's from 1.
   650.41 rad/s, which a lateral model does not have), and the static
   deflection under gravity (shaft and disks, g = 9.8065 as ROSS) measured
   from the line through the bearings.
+- rotor5 and rotor6: 10 elements, bearings 1e6 N/m at ROSS nodes 2 and 8
+  (overhung shaft ends); the disks at nodes 4 and 6 (rotor5) or 5 and 10
+  (rotor6, the 0.35 m disk overhung at the end): the critical speeds
+  (test_run_critical_speed), where the 1x line crosses a backward and a
+  forward whirl branch, from a Campbell sweep at 5 rad/s steps.
 
 Stdlib only."""
 import json
@@ -122,6 +127,29 @@ def test_rotor3_static_deflection():
         check(st[name]["x"] == 0, st[name])
     print("measured: ROSS rotor3 static deflection, largest relative difference %.1e" % err)
     check(err < 1e-6, (st, ross))
+
+
+def test_rotor5_rotor6_critical_speeds():
+    ross = {5: [86.10505193, 86.60492546, 198.93259257, 207.97165539, 244.95609413,
+                250.53522782],
+            6: [61.52110644, 63.72862198, 117.49491375, 118.55829421, 233.83724523,
+                236.40346458]}
+    disks = {5: {"d1": disk(0.28, 5), "d2": disk(0.35, 7)},
+             6: {"d1": disk(0.28, 6), "d2": disk(0.35, 11)}}
+    err = 0
+    for k in (5, 6):
+        mdl = model(10, disks[k], 1e6, 1e6)
+        mdl["bearings"]["b1"]["node"], mdl["bearings"]["b2"]["node"] = 3, 9
+        r = run({"analysis": "campbell", "preset": "none", "model": mdl,
+                 "sweep": {"param": "speed", "from": 40, "to": 300, "step": 5}})
+        line = r["campbell"]["lines"][0]
+        check(line["label"] == "1x", line["label"])
+        got = sorted((c["speed"], c["whirl"]) for c in line["crossings"])[:6]
+        # each pair: the backward crossing first, then the forward one
+        check([w for _, w in got] == ["backward", "forward"] * 3, got)
+        err = max([err] + [rel(g[0], w) for g, w in zip(got, ross[k])])
+    print("measured: ROSS rotor5, rotor6 critical speeds, largest relative difference %.1e" % err)
+    check(err < 1e-6, err)   # our crossings are refined to about 1e-7
 
 
 def main():
