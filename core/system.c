@@ -6,6 +6,7 @@
 #include "core/internal.h"
 
 #include <complex.h>
+#include <float.h>
 #include <lapacke.h>
 #include <math.h>
 #include <stdio.h>
@@ -296,9 +297,28 @@ static rotor_status sfd_centres(rotor_system *s, const double *x, rotor_error *e
     return ROTOR_OK;
 }
 
+/* The rounding floor of the residual at x: 64 ulp of the largest sum of
+ * the stiffness terms |K_ij x_j| in a row.  A fine mesh of a stiff shaft
+ * on soft supports (256 elements of 4 mm sagging 5e-5 m: row sums of
+ * 5e8 N) cannot evaluate its residual
+ * closer than that, whatever x. */
+static double residual_floor(const rotor_system *s, const double *x)
+{
+    int n = s->n;
+    double m = 0;
+    for (int i = 0; i < n; i++) {
+        double row = 0;
+        for (int j = 0; j < n; j++)
+            row += fabs(s->K[(size_t)i * n + j] * x[j]);
+        m = fmax(m, row);
+    }
+    return 64 * DBL_EPSILON * m;
+}
+
 /* docs/model.md s6: start from soft linear springs (1e7 N/m) in place of the
  * ball bearings, which puts balls in contact, then Newton with
- * backtracking to a residual below 1e-9 of the weight. */
+ * backtracking to a residual below 1e-9 of the weight, or below the
+ * residual's rounding floor where that is larger (residual_floor). */
 static rotor_status static_equilibrium(rotor_system *s, rotor_error *err)
 {
     int n = s->n;
@@ -327,12 +347,12 @@ static rotor_status static_equilibrium(rotor_system *s, rotor_error *err)
                         "the rotor is not supported: the stiffness matrix is singular");
         goto done;
     }
-    double tol = 1e-9 * fmax(s->weight, 1e-3);
+    double tol0 = 1e-9 * fmax(s->weight, 1e-3), tol = tol0;
     double *x = s->x_static;
     static_residual(s, sc, x, res, NULL);
     double rn = max_abs(res, n);
     int it = 0;
-    while (rn > tol) {
+    while (rn > (tol = fmax(tol0, residual_floor(s, x)))) {
         if (++it > 100) {
             st = rotor_fail(err, ROTOR_ENOCONV, "static_equilibrium",
                             "Newton stopped after 100 iterations at residual %.3g N (tolerance %.3g N)",

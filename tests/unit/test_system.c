@@ -84,6 +84,35 @@ static void test_pinned_beam_frequency_and_deflection(void **state)
     rotor_system_free(s);
 }
 
+/* A fine mesh of a stiff shaft on soft supports: 256 elements of 3.9 mm
+ * sagging 1e-5 m on 1e6 N/m bearings make the stiffness terms |K_ij x_j|
+ * of a row about 1e11 times the weight, so the static residual's rounding
+ * floor is far above 1e-9 of the weight (the equilibrium once failed to
+ * converge on such models); the self-weight deflection still matches
+ * 5 w L^4 / 384 EI plus the supports' sag W / 2k. */
+static void test_fine_mesh_static_equilibrium(void **state)
+{
+    (void)state;
+    rotor_model m;
+    pinned_beam(&m, 256);
+    m.shaft_gravity = 1;
+    const double k = 1e6;
+    for (int b = 0; b < 2; b++)
+        m.bearings[b].kxx = m.bearings[b].kyy = k;
+    rotor_system *s;
+    rotor_error err;
+    if (rotor_system_create(&m, &s, &err) != ROTOR_OK)
+        fail_msg("rotor_system_create: %s", err.msg);
+    double Ia = M_PI * pow(RAD, 4) / 4, A = M_PI * RAD * RAD;
+    double y = rotor_system_static(s)[rotor_dof_node(s, 0, 129) + 1];
+    double expect = -5 * (RHO * A * 10) * pow(LEN, 4) / (384 * E * Ia) -
+                    RHO * A * LEN * 10 / (2 * k);
+    print_message("measured: 256-element self-weight deflection error %.2e\n", rel(y, expect));
+    if (rel(y, expect) > 5e-3)
+        fail_msg("self-weight deflection %.6g m, analytic %.6g m", y, expect);
+    rotor_system_free(s);
+}
+
 /* A clamped-free beam assembled from the element matrices (one bending
  * plane, clamped DOF removed): tip deflection P L^3 / 3EI and
  * w1 = 1.8751^2 sqrt(EI / (rho A L^4)). */
@@ -293,6 +322,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_pinned_beam_frequency_and_deflection),
+        cmocka_unit_test(test_fine_mesh_static_equilibrium),
         cmocka_unit_test(test_cantilever_deflection_and_frequency),
         cmocka_unit_test(test_static_equilibrium_residual_and_balance),
         cmocka_unit_test(test_rayleigh_reproduces_damping_ratios),
