@@ -16,6 +16,8 @@
  *   per time step      1.0 us + 0.03 us x DOF + 0.8 us x channels
  *   system build       0.05 s + 4.5e-9 s x DOF^3   (static equilibrium, modes)
  *   Campbell speed     1e-3 s + 7e-9 s x DOF^3     (the (2n)^3 eigenproblem)
+ *   unbalance speed    1e-3 s + 5e-10 s x DOF^3 per excitation line (zgesv;
+ *                      measured 2.2e-10 at 1028 DOF)
  *   result             24 bytes per number written
  *
  * The stability analyses (docs/stability.md) carry tangent columns through
@@ -44,6 +46,7 @@
 #define BUILD_S_PER_DOF3 4.5e-9
 #define CAMPBELL_S_BASE 1e-3
 #define CAMPBELL_S_PER_DOF3 7e-9
+#define UNBALANCE_S_PER_DOF3 5e-10      /* a complex LU per speed and line */
 #define TANGENT_S_PER_DOF2 1e-9         /* a tangent column through one step */
 #define CONT_PERIODS_PER_POINT 8.0
 #define BYTES_PER_NUMBER 24.0
@@ -153,6 +156,17 @@ void api_budget_estimate(const api_request *req, api_budget *out)
         numbers = points * (4.0 * API_CAMPBELL_MODES + 1);
         break;
     }
+    case ROTOR_ANALYSIS_UNBALANCE: {
+        /* one line per spin ratio: at most one per shaft */
+        double lines = req->base.model.n_shafts > 0 ? req->base.model.n_shafts : 1;
+        double per_speed = lines * (CAMPBELL_S_BASE + UNBALANCE_S_PER_DOF3 * dof * dof * dof);
+        out->cpu_s = build_s + points * per_speed;
+        if (per_speed > out->uncancellable_s)
+            out->uncancellable_s = per_speed;
+        /* per node and line: x, y amplitude and phase, the ellipse's axes */
+        numbers = points * (1 + lines * req->n_out * 8.0);
+        break;
+    }
     }
     out->result_bytes = RESULT_BASE_BYTES + BYTES_PER_NUMBER * numbers;
     out->memory_bytes = SAMPLE_BYTES * held_samples + TREE_BYTES_PER_NUMBER * numbers +
@@ -171,7 +185,8 @@ void api_budget_check(const api_request *req, api_errors *e)
                        "channels) exceed the cap of %.0f: shrink %s, the model's elements "
                        "or its rubbing disks",
                        b.cpu_s, b.dof, b.channels, API_MAX_JOB_CPU_S,
-                       req->analysis == ROTOR_ANALYSIS_CAMPBELL
+                       req->analysis == ROTOR_ANALYSIS_CAMPBELL ||
+                               req->analysis == ROTOR_ANALYSIS_UNBALANCE
                            ? "/sweep (speeds)"
                        : req->analysis == ROTOR_ANALYSIS_CONTINUATION
                            ? "/sweep/max_points, /solver/period_revs or /solver/steps_per_rev"

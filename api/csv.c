@@ -284,10 +284,12 @@ static table_status table_rub(FILE *f, const json_t *doc)
     return TABLE_OK;
 }
 
-/* The sweep section (bifurcation, waterfall, campbell) of the document. */
+/* The sweep section (bifurcation, waterfall, campbell, regime map,
+ * unbalance response) of the document. */
 static const json_t *sweep_section(const json_t *doc)
 {
-    static const char *const names[] = {"bifurcation", "waterfall", "campbell", "regime_map"};
+    static const char *const names[] = {"bifurcation", "waterfall", "campbell", "regime_map",
+                                        "unbalance_response"};
     for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
         const json_t *s = json_object_get(doc, names[i]);
         if (json_is_object(s))
@@ -516,6 +518,45 @@ static table_status table_campbell(FILE *f, const json_t *doc)
             sep(f);
             put_json(f, json_array_get(wi, i));
             eol(f);
+        }
+    }
+    return TABLE_OK;
+}
+
+/* unbalance_response: line, ratio, node, speed [rad/s], x_amp [m],
+ * x_phase [rad], y_amp [m], y_phase [rad], major [m], minor [m],
+ * whirl_index.  One row per (line, node, speed); empty where the speed
+ * failed. */
+static table_status table_unbalance(FILE *f, const json_t *doc)
+{
+    const json_t *u = json_object_get(doc, "unbalance_response");
+    if (!json_is_object(u))
+        return TABLE_ABSENT;
+    if (!f)
+        return TABLE_OK;
+    static const char *const cols[] = {"x_amp", "x_phase", "y_amp", "y_phase",
+                                       "major", "minor", "whirl_index"};
+    const json_t *speeds = array_member(u, "speeds");
+    fputs("line,ratio,node,speed [rad/s],x_amp [m],x_phase [rad],y_amp [m],y_phase [rad],"
+          "major [m],minor [m],whirl_index\n", f);
+    size_t l, k;
+    const json_t *line, *node;
+    json_array_foreach(array_member(u, "lines"), l, line) {
+        json_array_foreach(array_member(line, "nodes"), k, node) {
+            for (size_t i = 0; i < json_array_size(speeds); i++) {
+                put_text(f, str_member(line, "label"));
+                sep(f);
+                put_json(f, json_object_get(line, "ratio"));
+                sep(f);
+                put_text(f, str_member(node, "node"));
+                sep(f);
+                put_json(f, json_array_get(speeds, i));
+                for (size_t c = 0; c < sizeof cols / sizeof cols[0]; c++) {
+                    sep(f);
+                    put_json(f, json_array_get(array_member(node, cols[c]), i));
+                }
+                eol(f);
+            }
         }
     }
     return TABLE_OK;
@@ -762,7 +803,7 @@ static const struct {
     {"regime_map", table_regime_map}, {"sfd", table_sfd},
     {"failures", table_failures}, {"continuation", table_continuation},
     {"bifurcation_points", table_bifurcation_points}, {"multipliers", table_multipliers},
-    {"lyapunov", table_lyapunov},
+    {"lyapunov", table_lyapunov}, {"unbalance_response", table_unbalance},
 };
 #define N_TABLES (sizeof tables / sizeof tables[0])
 
@@ -771,7 +812,7 @@ static const struct {
 static const char *default_table(const json_t *doc)
 {
     static const char *const order[] = {"bifurcation", "waterfall", "campbell", "regime_map",
-                                        "continuation", "orbit"};
+                                        "continuation", "unbalance_response", "orbit"};
     for (size_t i = 0; i < sizeof order / sizeof order[0]; i++)
         if (json_object_get(doc, order[i]))
             return order[i];

@@ -13,7 +13,8 @@
 #include "api/internal.h"
 
 static const char *const ANALYSIS_NAMES[] = {"response",   "bifurcation", "waterfall", "campbell",
-                                             "regime_map", "periodic",    "continuation"};
+                                             "regime_map", "periodic",    "continuation",
+                                             "unbalance_response"};
 
 /* One task, run where the document is written: a response, a periodic
  * orbit, a continuation (each point needs the one before). */

@@ -19,8 +19,9 @@ static const char *const TOP_KEYS[] = {"analysis", "speed", "attitude", "G",    
                                        "preset",   "model", "solver",   "output", "sweep", "name",
                                        "tags",     NULL};
 /* in the order of rotor_analysis and rotor_attitude */
-static const char *const ANALYSES[] = {"response", "bifurcation", "waterfall", "campbell",
-                                       "regime_map", "periodic", "continuation", NULL};
+static const char *const ANALYSES[] = {"response",     "bifurcation", "waterfall",
+                                       "campbell",     "regime_map",  "periodic",
+                                       "continuation", "unbalance_response", NULL};
 static const char *const ATTITUDES[] = {"none", "pitch", "yaw", "roll", "custom", NULL};
 /* solver.transient, in the order of rotor_transient */
 static const char *const TRANSIENTS[] = {"fixed", "auto", NULL};
@@ -284,11 +285,15 @@ static const char *resolve_param(const char *name, const rotor_model *m, const j
     p->index = -1;
     if (strcmp(name, "speed") == 0) {
         p->kind = API_PARAM_SPEED;
-        p->range = analysis == ROTOR_ANALYSIS_CAMPBELL ? CAMPBELL_SPEED_RANGE : SPEED_RANGE;
+        p->range = analysis == ROTOR_ANALYSIS_CAMPBELL || analysis == ROTOR_ANALYSIS_UNBALANCE
+                       ? CAMPBELL_SPEED_RANGE
+                       : SPEED_RANGE;
         return NULL;
     }
     if (analysis == ROTOR_ANALYSIS_CAMPBELL)
         return "must be speed for campbell";
+    if (analysis == ROTOR_ANALYSIS_UNBALANCE)
+        return "must be speed for unbalance_response";
     if (strcmp(name, "G") == 0) {
         p->kind = API_PARAM_G;
         p->range = G_RANGE;
@@ -794,7 +799,9 @@ static void parse_axis(const json_t *sj, const char *base, rotor_analysis analys
                 }
             } else {
                 form->range = 1;
-                form->from = analysis == ROTOR_ANALYSIS_CAMPBELL ? 0 : 500;
+                int from0 = analysis == ROTOR_ANALYSIS_CAMPBELL ||
+                            analysis == ROTOR_ANALYSIS_UNBALANCE;
+                form->from = from0 ? 0 : 500;
                 form->to = 3000;
                 form->step = analysis == ROTOR_ANALYSIS_CAMPBELL ? 50 : 10;
                 values_ok = 2;
@@ -900,6 +907,10 @@ static void parse_sweep(const json_t *doc, api_request *req, const json_t *model
     int map = req->analysis == ROTOR_ANALYSIS_REGIME_MAP;
     api_check_members(sj, "/sweep", map ? MAP_SWEEP_KEYS : SWEEP_KEYS, e);
     api_get_bool(sj, "continuation", "/sweep", 0, &req->continuation, e);
+    if (req->continuation && req->analysis == ROTOR_ANALYSIS_UNBALANCE)
+        api_errors_add(e, "/sweep/continuation",
+                       "not for unbalance_response (a steady state per speed, no time "
+                       "integration)");
     if (map) {
         /* two axes {param, from, to, step | values}; cells capped */
         const char *names[2] = {"x", "y"};
@@ -1194,6 +1205,14 @@ json_t *api_request_normalise(const json_t *doc, api_request *req, api_errors *e
 
     parse_labels(doc, req, e);   /* not in the normalised request: never hashed */
     parse_rub_flags(doc, &req->base.model, model_ok, e);
+    if (model_ok && analysis_ok && req->analysis == ROTOR_ANALYSIS_UNBALANCE) {
+        int unbalanced = 0;
+        for (int d = 0; d < req->base.model.n_disks; d++)
+            unbalanced |= req->base.model.disks[d].m * req->base.model.disks[d].e > 0;
+        if (!unbalanced)
+            api_errors_add(e, "/model/disks",
+                           "unbalance_response needs an unbalanced disk (m > 0 and e > 0)");
+    }
     parse_output(doc, req, model_ok, e);
     parse_stability(doc, req, model_ok, e);
     if (analysis_ok)   /* whether a sweep is allowed depends on the analysis */
@@ -1246,9 +1265,12 @@ json_t *api_request_normalise(const json_t *doc, api_request *req, api_errors *e
     if (req->analysis != ROTOR_ANALYSIS_RESPONSE && req->analysis != ROTOR_ANALYSIS_PERIODIC) {
         int x = api_dof_of(&req->base.model, req->dof_ref);
         req->dof = x + req->dof_comp;
-        /* a sweep records the node of its kept DOF */
-        run->n_out = 1;
-        run->out_dof[0] = x;
+        /* a sweep records the node of its kept DOF; an unbalance response
+         * keeps the phasors of every output node */
+        if (req->analysis != ROTOR_ANALYSIS_UNBALANCE) {
+            run->n_out = 1;
+            run->out_dof[0] = x;
+        }
     }
     norm = build_normalised(req, &form, model_json);
     if (!norm)

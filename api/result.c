@@ -4,6 +4,8 @@
  * that refuses NaN and Infinity and remembers where the first one was, so
  * a bad number fails the job loudly instead of turning into null.
  */
+#include <complex.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -940,6 +942,96 @@ done:
     rotor_campbell_free(&c);
 }
 
+/* The linear unbalance response: per excitation line (a spin ratio of the
+ * unbalanced shafts) and output node, the amplitude and phase of x and y
+ * (x(t) = amp cos(w t + phase), w = ratio x speed), the orbit ellipse's
+ * semi-axes and its whirl index (+1 a circle turning as the reference
+ * spin, -1 against it; docs/model.md s10).  A failed speed is null. */
+static void unbalance_section(builder *b, json_t *doc, const api_job *job, json_t *failures)
+{
+    const rotor_sweep *sw = job->sweep;
+    const rotor_system *sys = rotor_sweep_system(sw);
+    const rotor_model *md = rotor_system_model(sys);
+    int n = rotor_sweep_count(sw), nn = job->req.n_out;
+    double ratios[ROTOR_MAX_SHAFTS];
+    int nl = rotor_unbalance_ratios(sys, ratios);
+    json_t *o = new_object(b);
+    set(b, doc, "unbalance_response", o);
+    if (b->bad)
+        return;
+    json_t *speeds = new_array(b), *lines = new_array(b);
+    set(b, o, "speeds", speeds);
+    set(b, o, "lines", lines);
+    set(b, o, "failures", json_incref(failures));
+    if (b->bad)
+        return;
+    for (int i = 0; i < n; i++)
+        append(b, speeds, num(b, rotor_sweep_value(sw, i), "unbalance_response.speeds"));
+    static const char *const keys[7] = {"x_amp", "x_phase", "y_amp", "y_phase",
+                                        "major", "minor", "whirl_index"};
+    for (int l = 0; l < nl && !b->bad; l++) {
+        json_t *lo = new_object(b), *sh = new_array(b), *nodes = new_array(b);
+        append(b, lines, lo);
+        if (!lo || !sh || !nodes) {
+            json_decref(sh);
+            json_decref(nodes);
+            break;
+        }
+        char label[32];
+        snprintf(label, sizeof label, "%gx", fabs(ratios[l]));
+        set(b, lo, "ratio", num(b, ratios[l], "unbalance_response.lines"));
+        set(b, lo, "label", json_string(label));
+        for (int s = 0; s < md->n_shafts; s++)
+            if (md->shafts[s].speed_ratio == ratios[l])
+                append(b, sh, json_string(md->shafts[s].name));
+        set(b, lo, "shafts", sh);
+        set(b, lo, "nodes", nodes);
+        for (int k = 0; k < nn && !b->bad; k++) {
+            json_t *no = new_object(b);
+            append(b, nodes, no);
+            if (!no)
+                break;
+            set(b, no, "node", json_string(job->req.out_name[k]));
+            put_location(b, no, job, job->req.out_ref[k]);
+            json_t *col[7];
+            for (int c = 0; c < 7; c++) {
+                col[c] = new_array(b);
+                set(b, no, keys[c], col[c]);
+            }
+            if (b->bad)
+                break;
+            for (int i = 0; i < n; i++) {
+                const rotor_point_result *r = rotor_sweep_result(sw, i);
+                double v[7];
+                if (r->status != ROTOR_OK || l >= r->n_lines || k >= r->n_nodes) {
+                    for (int c = 0; c < 7; c++)
+                        v[c] = NAN;
+                } else {
+                    const double *ph = r->phasors + 4 * ((size_t)l * r->n_nodes + k);
+                    double complex X = ph[0] + I * ph[1], Y = ph[2] + I * ph[3];
+                    /* x + iy = (X + iY)/2 e^{iwt} + conj(X - iY)/2 e^{-iwt} */
+                    double r1 = cabs(X + I * Y) / 2, r2 = cabs(X - I * Y) / 2;
+                    double w = ratios[l] * rotor_sweep_value(sw, i), sum = r1 * r1 + r2 * r2;
+                    v[0] = cabs(X);
+                    v[1] = v[0] > 0 ? carg(X) : 0;
+                    v[2] = cabs(Y);
+                    v[3] = v[2] > 0 ? carg(Y) : 0;
+                    v[4] = r1 + r2;
+                    v[5] = fabs(r1 - r2);
+                    v[6] = sum > 0 ? (w < 0 ? -1 : 1) * (r1 * r1 - r2 * r2) / sum : 0;
+                }
+                for (int c = 0; c < 7; c++)
+                    append(b, col[c], num_or_null(b, v[c], "unbalance_response.lines"));
+            }
+        }
+    }
+    for (int i = 0; i < n; i++) {
+        const rotor_point_result *r = rotor_sweep_result(sw, i);
+        if (r->status != ROTOR_OK)
+            append(b, failures, failure_entry(b, i, rotor_sweep_value(sw, i), &r->error));
+    }
+}
+
 /* A regime map: rows of cells (one row per y value, nx cells along x) with
  * each cell's label, period, p2p of the DOF, rub contact fraction and peak
  * normal force, and the counts of each label. */
@@ -1121,6 +1213,7 @@ api_status api_result_build(api_job *job, double wall_s, char **result, char **p
     case ROTOR_ANALYSIS_REGIME_MAP: map_section(&b, doc, job, failures); break;
     case ROTOR_ANALYSIS_PERIODIC: periodic_section(&b, doc, job); break;
     case ROTOR_ANALYSIS_CONTINUATION: continuation_section(&b, doc, job); break;
+    case ROTOR_ANALYSIS_UNBALANCE: unbalance_section(&b, doc, job, failures); break;
     }
     if (job->sweep)
         sweep_stats(&b, doc, job->sweep);

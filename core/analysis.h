@@ -126,13 +126,22 @@ rotor_status rotor_campbell_point(const rotor_system *sys, double speed,
                                   rotor_campbell_mode *modes, double *vecs, int *n_modes,
                                   rotor_error *err);
 
+/* ---- linear unbalance response ---------------------------------------- */
+
+/* The distinct spin ratios (shaft speed / reference speed) of the shafts
+ * that carry an unbalanced disk (m e > 0), in shaft order: the excitation
+ * lines of the unbalance response.  Returns their count (0: no unbalance). */
+int rotor_unbalance_ratios(const rotor_system *sys, double ratios[ROTOR_MAX_SHAFTS]);
+
 /* ---- sweeps as tasks ----------------------------------------------------- */
 
 typedef enum rotor_analysis {
     ROTOR_ANALYSIS_RESPONSE = 0, ROTOR_ANALYSIS_BIFURCATION, ROTOR_ANALYSIS_WATERFALL,
     ROTOR_ANALYSIS_CAMPBELL, ROTOR_ANALYSIS_REGIME_MAP,
     ROTOR_ANALYSIS_PERIODIC,       /* one periodic orbit (core/periodic.c) */
-    ROTOR_ANALYSIS_CONTINUATION    /* a branch of them (core/continuation.c) */
+    ROTOR_ANALYSIS_CONTINUATION,   /* a branch of them (core/continuation.c) */
+    ROTOR_ANALYSIS_UNBALANCE       /* the linear unbalance response over speed
+                                      (rotor_unbalance_point) */
 } rotor_analysis;
 
 /* One point of a sweep: the whole case it runs. */
@@ -168,6 +177,11 @@ typedef struct rotor_point_result {
     int n_modes;
     rotor_campbell_mode *modes;
     double *vecs;                 /* n_modes * 4 * dof (tracking data) */
+    /* unbalance response: one line per distinct spin ratio of the
+     * unbalanced shafts, each output node's x and y phasors [m] */
+    int n_lines, n_nodes;
+    double line_ratio[ROTOR_MAX_SHAFTS];
+    double *phasors;              /* n_lines x n_nodes x {x re, x im, y re, y im} */
     /* Lyapunov exponents (cfg.lyapunov > 0; docs/model.md s13): the
      * label above then follows lambda1 and the heuristic one is kept */
     int n_lyapunov;

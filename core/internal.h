@@ -212,6 +212,14 @@ void system_add_pair(double *A, int n, int a, int b, const double k[4]);
 /* Spin speed ratio of the shaft that disk d sits on. */
 double system_disk_ratio(const rotor_system *sys, int d);
 
+/* ---- unbalance response (core/unbalance.c) --------------------------------- */
+
+/* One speed of an unbalance-response sweep: the phasors of run's output
+ * nodes for every excitation line (rotor_unbalance_ratios) into r (its
+ * phasors allocated here, freed with the result). */
+rotor_status unbalance_point(const rotor_system *sys, const rotor_run *run,
+                             rotor_point_result *r, rotor_error *err);
+
 /* ---- forcing (core/forcing.c) ---------------------------------------------- */
 
 /* p/q with q <= qmax approximating x to rel relative (|x - p/q| <= rel |x|,

@@ -461,11 +461,13 @@ void rotor_integrator_free(rotor_integrator **it);
 /* ---- frequency-domain linear response --------------------------------- */
 
 /* Steady-state unbalance response of the linearised system (bearings at
- * their static tangent, no rub, no maneuver) to the unbalance of the disks
+ * their static tangent, no rub; with mv not NULL the maneuver's moving-frame
+ * terms, as the Campbell diagram has them) to the unbalance of the disks
  * on shafts spinning at ratio `ratio` (the other shafts' unbalance is left
  * out; every shaft's gyroscopics at its own speed):
  * (K - w^2 M + i w D(W)) X = F, w = ratio W.  X_re, X_im of length dof. */
-rotor_status rotor_unbalance_response(const rotor_system *sys, double speed, double ratio,
-                                      double *X_re, double *X_im, rotor_error *err);
+rotor_status rotor_unbalance_response(const rotor_system *sys, const rotor_maneuver *mv,
+                                      double speed, double ratio, double *X_re, double *X_im,
+                                      rotor_error *err);
 
 #endif

@@ -33,6 +33,7 @@ static void result_free(rotor_point_result *r)
     free(r->amp);
     free(r->modes);
     free(r->vecs);
+    free(r->phasors);
 }
 
 void rotor_sweep_free(rotor_sweep *sw)
@@ -66,9 +67,11 @@ static rotor_status sweep_make(const rotor_sweep_config *cfg, const rotor_point 
     if (nx < 1 || !apply || (ny > 0 && !apply_y))
         return rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_create", "a sweep needs values");
     if (cfg->analysis != ROTOR_ANALYSIS_BIFURCATION && cfg->analysis != ROTOR_ANALYSIS_WATERFALL &&
-        cfg->analysis != ROTOR_ANALYSIS_CAMPBELL && cfg->analysis != ROTOR_ANALYSIS_REGIME_MAP)
+        cfg->analysis != ROTOR_ANALYSIS_CAMPBELL && cfg->analysis != ROTOR_ANALYSIS_REGIME_MAP &&
+        cfg->analysis != ROTOR_ANALYSIS_UNBALANCE)
         return rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_create",
-                          "only bifurcation, waterfall, campbell and regime_map are sweeps of tasks");
+                          "only bifurcation, waterfall, campbell, regime_map and unbalance "
+                          "response are sweeps of tasks");
     if ((cfg->analysis == ROTOR_ANALYSIS_REGIME_MAP) != (ny > 0))
         return rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_create",
                           "a regime map and only a map has a second axis");
@@ -109,7 +112,7 @@ static rotor_status sweep_make(const rotor_sweep_config *cfg, const rotor_point 
     if ((st = rotor_system_create(&base->model, &sw->base_sys, err)) != ROTOR_OK)
         goto fail;
     int dof = cfg->dof;
-    if (cfg->analysis != ROTOR_ANALYSIS_CAMPBELL &&
+    if (cfg->analysis != ROTOR_ANALYSIS_CAMPBELL && cfg->analysis != ROTOR_ANALYSIS_UNBALANCE &&
         (dof < 0 || dof >= sw->base_sys->n ||
          !rotor_layout_translational(&sw->base_sys->layout, dof))) {
         st = rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_create",
@@ -315,6 +318,8 @@ static rotor_status run_cell(rotor_sweep *sw, int i, const volatile int *cancel,
             else
                 st = rotor_campbell_point(sys, p.run.speed, &p.run.maneuver, mm, r->modes, r->vecs,
                                           &r->n_modes, &perr);
+        } else if (sw->cfg.analysis == ROTOR_ANALYSIS_UNBALANCE) {
+            st = unbalance_point(sys, &p.run, r, &perr);
         } else {
             st = run_time_point(sw, i, sys, &p, r, cancel, &perr);
         }

@@ -628,8 +628,9 @@ void rotor_run_defaults(const rotor_system *sys, double speed, rotor_run *run)
  * f_x = Re(m e w^2 e^{i phi} e^{iwt}), f_y = Re(-i m e w^2 ...), w the
  * spin of the unbalanced shafts (negative: counter-rotating, the same
  * formula). */
-rotor_status rotor_unbalance_response(const rotor_system *sys, double W, double ratio,
-                                      double *X_re, double *X_im, rotor_error *err)
+rotor_status rotor_unbalance_response(const rotor_system *sys, const rotor_maneuver *mv,
+                                      double W, double ratio, double *X_re, double *X_im,
+                                      rotor_error *err)
 {
     int n = sys->n;
     rotor_status st = ROTOR_OK;
@@ -641,7 +642,7 @@ rotor_status rotor_unbalance_response(const rotor_system *sys, double W, double 
         goto done;
     }
     double w = ratio * W;
-    system_linearised(sys, NULL, W, K, D);
+    system_linearised(sys, mv, W, K, D);
     for (int i = 0; i < n * n; i++)
         A[i] = (K[i] - w * w * sys->M[i]) + I * (w * D[i]);
     for (int d = 0; d < sys->model.n_disks; d++) {

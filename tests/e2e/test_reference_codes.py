@@ -24,6 +24,12 @@ ends. ROSS's nodes count from 0, rotord's from 1.
   (rotor6, the 0.35 m disk overhung at the end): the critical speeds
   (test_run_critical_speed), where the 1x line crosses a backward and a
   forward whirl branch, from a Campbell sweep at 5 rad/s steps.
+- rotor3's unbalance response (test_unbalance): 1 kg m at ROSS node 0 (a
+  bearing node, so here a disk of 1e-6 kg at e = 1e6 m on node 1: the mass
+  changes the rotor by 1e-8), undamped, at 50 and 100 rad/s: the amplitude
+  seen by a probe at 45 degrees and the orbit's semi-major axis. ROSS
+  reports the phase as a lag; rotord's x_phase is the phasor's argument
+  (x = amp cos(w t + phase)), so the probe's phase is minus ROSS's.
 
 Stdlib only."""
 import json
@@ -150,6 +156,31 @@ def test_rotor5_rotor6_critical_speeds():
         err = max([err] + [rel(g[0], w) for g, w in zip(got, ross[k])])
     print("measured: ROSS rotor5, rotor6 critical speeds, largest relative difference %.1e" % err)
     check(err < 1e-6, err)   # our crossings are refined to about 1e-7
+
+
+def test_rotor3_unbalance_response():
+    ross_probe = [0.003158927232913641, 0.004620055491206476]
+    ross_lag = [0.9096239298802793, 1.0057118170915373]
+    ross_major = [0.0035259958428500164, 0.005518031001232163]
+    disks = {"d1": disk(0.28, 3), "d2": disk(0.35, 5),
+             "u": {"node": 1, "m": 1e-6, "Id": 0, "Ip": 0, "e": 1e6}}
+    r = run({"analysis": "unbalance_response", "preset": "none",
+             "model": model(6, disks, 1e6, 0.8e6),
+             "sweep": {"param": "speed", "values": [50, 100]},
+             "output": {"nodes": ["node1"]}})
+    u = r["unbalance_response"]
+    check(u["failures"] == [] and len(u["lines"]) == 1, u)
+    node = u["lines"][0]["nodes"][0]
+    err = 0
+    for i in range(2):
+        x = node["x_amp"][i] * complex(math.cos(node["x_phase"][i]), math.sin(node["x_phase"][i]))
+        y = node["y_amp"][i] * complex(math.cos(node["y_phase"][i]), math.sin(node["y_phase"][i]))
+        probe = (x + y) / math.sqrt(2)
+        err = max(err, rel(abs(probe), ross_probe[i]), rel(node["major"][i], ross_major[i]),
+                  abs(-math.atan2(probe.imag, probe.real) - ross_lag[i]))
+    print("measured: ROSS rotor3 unbalance response (probe amplitude, phase, major axis), "
+          "largest difference %.1e" % err)
+    check(err < 1e-7, err)
 
 
 def main():

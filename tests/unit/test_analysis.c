@@ -402,7 +402,7 @@ static void test_critical_speed_matches_response_peak(void **state)
     int n = s->n, d1 = rotor_dof_node(s, 0, 2);
     double *Xr = malloc(sizeof *Xr * n), *Xi = malloc(sizeof *Xi * n), peak = 0, amp = 0;
     for (double W = 100; W <= 1500; W += 0.25) {
-        assert_int_equal(rotor_unbalance_response(s, W, 1, Xr, Xi, &err), ROTOR_OK);
+        assert_int_equal(rotor_unbalance_response(s, NULL, W, 1, Xr, Xi, &err), ROTOR_OK);
         double a = hypot(Xr[d1], Xi[d1]);
         if (a > amp) {
             amp = a;

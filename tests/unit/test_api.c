@@ -360,6 +360,13 @@ static void test_defaults_filled_per_analysis(void **state)
     assert_near(num_at(n, "sweep/from"), 0, 0);
     assert_near(num_at(n, "sweep/step"), 50, 0);
     json_decref(n);
+
+    n = normalised("{\"analysis\":\"unbalance_response\"}");
+    assert_string_equal(str_at(n, "sweep/param"), "speed");
+    assert_near(num_at(n, "sweep/from"), 0, 0);
+    assert_near(num_at(n, "sweep/to"), 3000, 0);
+    assert_near(num_at(n, "sweep/step"), 10, 0);
+    json_decref(n);
 }
 
 static void test_sweep_task_counts(void **state)
@@ -566,6 +573,14 @@ static const bad_case BAD[] = {
     {B("\"sweep\":{\"param\":\"G\"}"), "/sweep", "from, to and step, or values, required"},
     {"{\"analysis\":\"campbell\",\"sweep\":{\"param\":\"G\",\"values\":[1]}}", "/sweep/param",
      "must be speed for campbell"},
+    {"{\"analysis\":\"unbalance_response\",\"sweep\":{\"param\":\"G\",\"values\":[1]}}",
+     "/sweep/param", "must be speed for unbalance_response"},
+    {"{\"analysis\":\"unbalance_response\",\"sweep\":{\"continuation\":true}}",
+     "/sweep/continuation", "not for unbalance_response"},
+    {"{\"analysis\":\"unbalance_response\",\"model\":{\"disks\":{\"disk1\":{\"e\":0},"
+     "\"disk2\":{\"e\":0}}}}", "/model/disks", "needs an unbalanced disk"},
+    {"{\"analysis\":\"unbalance_response\",\"output\":{\"lyapunov\":2}}", "/output/lyapunov",
+     "only for analysis response, bifurcation or regime_map"},
     {B("\"sweep\":{\"dof\":\"disk1.z\"}"), "/sweep/dof", "must be <node>.x or <node>.y"},
     {B("\"sweep\":{\"dof\":\"disk7.y\"}"), "/sweep/dof", "not a node of the model"},
     {B("\"sweep\":{\"values\":[100,\"a\"]}"), "/sweep/values/1", "must be a finite number"},
@@ -921,6 +936,47 @@ static json_t *run_all(api_job *job)
     return doc;
 }
 
+/* The unbalance response's conventions, on the paper rotor on isotropic
+ * linear bearings: the forward unbalance (F_x = m e w^2 cos(wt + phi),
+ * F_y = m e w^2 sin(wt + phi)) drives a circular forward orbit: x and y of
+ * equal amplitude, y a quarter turn behind x, major = minor, whirl index
+ * +1 (tests/e2e/test_reference_codes.py checks the amplitudes against
+ * another code). */
+static void test_unbalance_response_orbit_conventions(void **state)
+{
+    (void)state;
+    const char *req = "{\"analysis\":\"unbalance_response\",\"model\":{\"bearings\":{"
+                      "\"bearing1\":{\"type\":\"linear\",\"kxx\":2e7,\"kyy\":2e7,\"cxx\":300,"
+                      "\"cyy\":300},\"bearing2\":{\"type\":\"linear\",\"kxx\":2e7,\"kyy\":2e7,"
+                      "\"cxx\":300,\"cyy\":300}}},\"sweep\":{\"values\":[200,700,2400]},"
+                      "\"output\":{\"nodes\":[\"disk1\",\"bearing2\"]}}";
+    api_job *job = NULL;
+    char *problem = NULL;
+    assert_int_equal(api_job_create(req, strlen(req), &job, &problem), API_OK);
+    assert_int_equal(api_job_task_count(job), 3);
+    json_t *doc = run_all(job);
+    assert_int_equal(json_array_size(at(doc, "unbalance_response/lines")), 1);
+    assert_string_equal(str_at(doc, "unbalance_response/lines/0/label"), "1x");
+    assert_string_equal(str_at(doc, "unbalance_response/lines/0/nodes/1/node"), "bearing2");
+    for (int k = 0; k < 2; k++)
+        for (int i = 0; i < 3; i++) {
+            char p[128];
+#define U(key) (snprintf(p, sizeof p, "unbalance_response/lines/0/nodes/%d/%s/%d", k, key, i), \
+                num_at(doc, p))
+            double xa = U("x_amp"), ya = U("y_amp"), xp = U("x_phase"), yp = U("y_phase");
+            double dp = remainder(xp - yp - M_PI / 2, 2 * M_PI);
+            if (fabs(xa - ya) > 1e-9 * xa || fabs(dp) > 1e-9 || fabs(U("major") - xa) > 1e-9 * xa ||
+                fabs(U("minor") - xa) > 1e-9 * xa || fabs(U("whirl_index") - 1) > 1e-9)
+                fail_msg("node %d speed %d: x %.6g %.6g, y %.6g %.6g, major %.6g minor %.6g "
+                         "whirl %.9g", k, i, xa, xp, ya, yp, U("major"), U("minor"),
+                         U("whirl_index"));
+#undef U
+        }
+    json_decref(doc);
+    api_job_free(job);
+}
+
+
 /* A regime map (issue 14): cells are tasks, x fastest; each cell is the
  * same run as the one-point bifurcation at its (x, y), bitwise (its label
  * and p2p); with continuation the tasks are the rows, independent of each
@@ -1007,6 +1063,7 @@ int main(void)
         cmocka_unit_test(test_diverging_run_fails_with_problem),
         cmocka_unit_test(test_unsupported_rotor_is_a_bad_request),
         cmocka_unit_test(test_waterfall_sweep_result),
+        cmocka_unit_test(test_unbalance_response_orbit_conventions),
         cmocka_unit_test(test_regime_map_cells_are_the_bifurcation_points),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);

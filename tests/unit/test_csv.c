@@ -222,6 +222,30 @@ static void test_continuation_tables(void **state)
                "doubled,0,1.56e-05,0,2,0\n");
 }
 
+/* An unbalance response: one row per (line, node, speed), the failed
+ * speed's fields empty, the failures table headed by the speed. */
+static void test_unbalance_response_table(void **state)
+{
+    (void)state;
+    const char *doc =
+        "{\"schema\":\"rotor-result/1\",\"request\":{\"sweep\":{\"param\":\"speed\"}},"
+        "\"unbalance_response\":{\"speeds\":[100,200],\"failures\":[{\"index\":1,"
+        "\"value\":200,\"problem\":{\"detail\":\"singular\"}}],\"lines\":[{\"ratio\":1,"
+        "\"label\":\"1x\",\"shafts\":[\"shaft\"],\"nodes\":[{\"node\":\"disk1\","
+        "\"x_amp\":[1e-6,null],\"x_phase\":[0.5,null],\"y_amp\":[2e-6,null],"
+        "\"y_phase\":[-1,null],\"major\":[2.5e-6,null],\"minor\":[0.5e-6,null],"
+        "\"whirl_index\":[0.25,null]}]}]}}";
+    const char *want =
+        "line,ratio,node,speed [rad/s],x_amp [m],x_phase [rad],y_amp [m],y_phase [rad],"
+        "major [m],minor [m],whirl_index\n"
+        "1x,1,disk1,100,1e-06,0.5,2e-06,-1,2.5e-06,5e-07,0.25\n"
+        "1x,1,disk1,200,,,,,,,\n";
+    assert_csv(doc, NULL, want);
+    assert_csv(doc, "unbalance_response", want);
+    assert_csv(doc, "failures", "index,speed [rad/s],cause,where,at t [s],at speed [rad/s],"
+                                "whirl,detail\n1,200,,,,,,singular\n");
+}
+
 /* A periodic orbit: its multipliers (the default table) and its points at
  * each revolution of the period; Lyapunov exponents of a response and of
  * each bifurcation point. */
@@ -361,6 +385,7 @@ int main(void)
         cmocka_unit_test(test_campbell_null_is_an_empty_field),
         cmocka_unit_test(test_regime_map_and_sfd_tables),
         cmocka_unit_test(test_continuation_tables),
+        cmocka_unit_test(test_unbalance_response_table),
         cmocka_unit_test(test_periodic_and_lyapunov_tables),
         cmocka_unit_test(test_reals_read_back_exactly_in_shortest_form),
         cmocka_unit_test(test_not_a_result_is_a_400_problem),

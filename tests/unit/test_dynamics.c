@@ -51,7 +51,7 @@ static void test_linear_response_matches_frequency_domain(void **state)
     double peak = 0, amp = 0;
     rotor_error err;
     for (double W = 300; W <= 1200; W += 0.5) {
-        assert_int_equal(rotor_unbalance_response(s, W, 1, Xr, Xi, &err), ROTOR_OK);
+        assert_int_equal(rotor_unbalance_response(s, NULL, W, 1, Xr, Xi, &err), ROTOR_OK);
         double a = hypot(Xr[d1], Xi[d1]);
         if (a > amp) {
             amp = a;
@@ -67,7 +67,7 @@ static void test_linear_response_matches_frequency_domain(void **state)
         r.out_dof[1] = rotor_dof_node(s, 0, 4);
         rotor_response out;
         run(s, &r, NULL, &out);
-        assert_int_equal(rotor_unbalance_response(s, speeds[k], 1, Xr, Xi, &err), ROTOR_OK);
+        assert_int_equal(rotor_unbalance_response(s, NULL, speeds[k], 1, Xr, Xi, &err), ROTOR_OK);
         for (int o = 0; o < 2; o++) {
             int dof = r.out_dof[o];
             double complex xn = phasor(out.x[o], out.n_samples, out.dt, out.t0, speeds[k]);

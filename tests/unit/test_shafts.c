@@ -188,8 +188,8 @@ static void tied_gap(double k, double *freq_gap, double *resp_gap)
     rotor_error err;
     *resp_gap = 0;
     for (double W = 400; W <= 3000; W += 650) {
-        assert_int_equal(rotor_unbalance_response(a, W, 1, r1, i1, &err), ROTOR_OK);
-        assert_int_equal(rotor_unbalance_response(b, W, 1, r2, i2, &err), ROTOR_OK);
+        assert_int_equal(rotor_unbalance_response(a, NULL, W, 1, r1, i1, &err), ROTOR_OK);
+        assert_int_equal(rotor_unbalance_response(b, NULL, W, 1, r2, i2, &err), ROTOR_OK);
         for (int node = 1; node <= 5; node++) {
             int d1 = rotor_dof_node(a, 0, node), da = rotor_dof_node(b, 0, node),
                 db = rotor_dof_node(b, 1, node);
