@@ -12,10 +12,6 @@
 
 #include "api/internal.h"
 
-static const char *const ANALYSIS_NAMES[] = {"response",   "bifurcation", "waterfall", "campbell",
-                                             "regime_map", "periodic",    "continuation",
-                                             "unbalance_response"};
-
 /* One task, run where the document is written: a response, a periodic
  * orbit, a continuation (each point needs the one before). */
 static int single_task(const api_job *job)
@@ -125,7 +121,7 @@ const char *api_job_hash(const api_job *job)
 
 const char *api_job_analysis(const api_job *job)
 {
-    return ANALYSIS_NAMES[job->req.analysis];
+    return api_analysis_names[job->req.analysis];
 }
 
 const char *api_job_name(const api_job *job)

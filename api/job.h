@@ -49,8 +49,13 @@ const char *api_job_preset(const api_job *job);
  * (rub on), bearings (type, inter-shaft) and the DOF count.  ASCII (names
  * are [A-Za-z0-9_-]).  Allocates. */
 char *api_job_summary(const api_job *job);
-/* "response", "bifurcation", "waterfall", "campbell" or "regime_map". */
+/* The analysis's name as in the request ("response", ..., "unbalance_response"). */
 const char *api_job_analysis(const api_job *job);
+/* The analyses' names (docs/api.md), NULL-terminated, in the order of
+ * core's rotor_analysis (api/analyses.c). */
+extern const char *const api_analysis_names[];
+/* 1 when name is one of them, else 0. */
+int api_analysis_known(const char *name);
 /* The request's optional labels, kept out of the canonical form and the
  * hash: its "name" (NULL when none) and its "tags" as a compact JSON array
  * text (NULL when none). */

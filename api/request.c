@@ -18,10 +18,9 @@
 static const char *const TOP_KEYS[] = {"analysis", "speed", "attitude", "G",      "rub",   "maneuver",
                                        "preset",   "model", "solver",   "output", "sweep", "name",
                                        "tags",     NULL};
-/* in the order of rotor_analysis and rotor_attitude */
-static const char *const ANALYSES[] = {"response",     "bifurcation", "waterfall",
-                                       "campbell",     "regime_map",  "periodic",
-                                       "continuation", "unbalance_response", NULL};
+/* ANALYSES: api_analysis_names (api/analyses.c), in the order of
+ * rotor_analysis; ATTITUDES in the order of rotor_attitude */
+#define ANALYSES api_analysis_names
 static const char *const ATTITUDES[] = {"none", "pitch", "yaw", "roll", "custom", NULL};
 /* solver.transient, in the order of rotor_transient */
 static const char *const TRANSIENTS[] = {"fixed", "auto", NULL};

@@ -4,8 +4,9 @@
 # sleep-based engine behind api/job.h) instead of api/ and core/: the
 # queue, fairness, cancel and restart tests use it, independent of physics.
 
-# api/csv.c reads result texts only (no core): the fake links the real one.
-FAKE_OBJ := $(BUILD)/obj/tests/fake/fake_job.o $(BUILD)/obj/api/csv.o
+# api/csv.c reads result texts only (no core), api/analyses.c is the list of
+# analysis names: the fake links the real ones.
+FAKE_OBJ := $(BUILD)/obj/tests/fake/fake_job.o $(BUILD)/obj/api/csv.o $(BUILD)/obj/api/analyses.o
 
 $(BUILD)/rotord-fake: $(BUILD)/obj/server/main.o $(SRV_OBJ) $(FAKE_OBJ)
 	$(CC) $(LDFLAGS) -o $@ $^ $(SRV_LIBS) $(API_LIBS) -lopenblas -lm -lpthread

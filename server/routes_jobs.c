@@ -612,11 +612,10 @@ enum MHD_Result srv_route_jobs_list(srv_req *r)
     if (a != NULL && (a[0] != 's' || parse_int(a + 1, 1, 0x7fffffffL, &after) != 0))
         return srv_reply_problem(r, 400, "after must be a cursor from a previous page");
     f.analysis = srv_query(r, "analysis");
-    if (f.analysis != NULL && strcmp(f.analysis, "response") != 0 &&
-        strcmp(f.analysis, "bifurcation") != 0 && strcmp(f.analysis, "waterfall") != 0 &&
-        strcmp(f.analysis, "campbell") != 0)
-        return srv_reply_problem(r, 400, "analysis must be response, bifurcation, waterfall "
-                                         "or campbell");
+    if (f.analysis != NULL && !api_analysis_known(f.analysis))
+        return srv_reply_problem(r, 400, "analysis must be response, bifurcation, waterfall, "
+                                         "campbell, regime_map, periodic, continuation or "
+                                         "unbalance_response");
     f.tag = srv_query(r, "tag");
     f.name = srv_query(r, "name");
     f.id_prefix = srv_query(r, "id_prefix");

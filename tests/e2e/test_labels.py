@@ -76,6 +76,9 @@ def test_list_filters_and_unknown_parameters():
             return [j["id"] for j in page["jobs"]]
         check(ids("tag=" + tag) == [b["id"], a["id"]], ids("tag=" + tag))
         check(ids("tag=%s&analysis=campbell" % tag) == [b["id"]], "tag + analysis")
+        # every analysis is a filter value (the list once stopped at campbell)
+        for an in ("regime_map", "periodic", "continuation", "unbalance_response"):
+            check(ids("tag=%s&analysis=%s" % (tag, an)) == [], an)
         check(ids("name=first") == [c["id"], a["id"]], "name")
         check(ids("name=first&tag=x") == [a["id"]], "name + tag")
         check(ids("status=successful&tag=" + tag) == [b["id"], a["id"]], "status + tag")
