@@ -39,8 +39,10 @@ $(BUILD)/fuzz/fuzz_csv: $(BUILD)/obj/tests/fuzz/fuzz_csv.o $(BUILD)/librotorapi.
 # The HTTP harness runs the daemon's HTTP layer, queue, workers and store
 # in-process with the fake engine (no physics: fast, deterministic).
 # Every tests/fake/*.c is part of the fake engine; api/csv.c reads result
-# texts only (no core), so the harness links the real one, as rotord-fake.
-FUZZ_FAKE_OBJ = $(patsubst %.c,$(BUILD)/obj/%.o,$(wildcard tests/fake/*.c)) $(BUILD)/obj/api/csv.o
+# texts only (no core) and api/analyses.c is the list of analysis names, so
+# the harness links the real ones, as rotord-fake.
+FUZZ_FAKE_OBJ = $(patsubst %.c,$(BUILD)/obj/%.o,$(wildcard tests/fake/*.c)) $(BUILD)/obj/api/csv.o \
+                $(BUILD)/obj/api/analyses.o
 $(BUILD)/fuzz/fuzz_http: $(BUILD)/obj/tests/fuzz/fuzz_http.o $(SRV_OBJ) $(FUZZ_FAKE_OBJ)
 	@mkdir -p $(dir $@)
 	$(FUZZ_LINK) $(SRV_LIBS) $(API_LIBS) -lopenblas -lm -lpthread

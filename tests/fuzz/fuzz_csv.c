@@ -61,7 +61,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         NULL,       "orbit",        "spectrum",           "peaks",       "poincare",
         "rub",      "bifurcation",  "waterfall",          "campbell",    "regime_map",
         "sfd",      "failures",     "continuation",       "bifurcation_points",
-        "multipliers", "lyapunov",  "no-such-table",
+        "multipliers", "lyapunov",  "unbalance_response", "no-such-table",
     };
     for (size_t i = 0; i < sizeof tables / sizeof tables[0]; i++) {
         char *problem = NULL;

@@ -72,10 +72,11 @@ static void check_finite(json_t *v, const char *text)
 
 static json_t *build_request(bytes *b)
 {
-    static const char *analyses[] = {"response", "bifurcation", "waterfall",
-                                     "campbell", "periodic",    "continuation"};
+    static const char *analyses[] = {"response", "bifurcation",  "waterfall",
+                                     "campbell", "periodic",     "continuation",
+                                     "unbalance_response"};
     static const char *attitudes[] = {"none", "pitch", "roll", "yaw", "custom"};
-    const char *analysis = analyses[next(b) % 6];
+    const char *analysis = analyses[next(b) % 7];
     json_t *r = json_object();
     json_object_set_new(r, "analysis", json_string(analysis));
     json_object_set_new(r, "speed", json_real(num(b, 50, 4000)));
@@ -117,7 +118,8 @@ static json_t *build_request(bytes *b)
         if (strcmp(analysis, "waterfall") == 0)
             sw = json_pack("{s:s, s:[f,f]}", "param", "G", "values", num(b, 0, 5),
                            num(b, 0, 5));
-        else if (strcmp(analysis, "campbell") == 0)
+        else if (strcmp(analysis, "campbell") == 0 ||
+                 strcmp(analysis, "unbalance_response") == 0)
             sw = json_pack("{s:s, s:[f,f]}", "param", "speed", "values", num(b, 0, 3000),
                            num(b, 0, 3000));
         else if ((flags >> 4) & 1)
