@@ -18,7 +18,9 @@
  *            clearance circles, failed points), heat maps, the model drawing
  *   plots    orbit, spectrum (order axis to the last significant peak),
  *            bifurcation by regime, waterfall heat map, Campbell with the
- *            damping ratio; several results overlaid (#compare=ID,ID);
+ *            damping ratio, the unbalance response's Bode plot (semi-major
+ *            axis, log, and phase of x over speed, per node and line);
+ *            several results overlaid (#compare=ID,ID);
  *            failed sweep points marked, counted and explained
  *   downloads JSON, CSV (the daemon's ?format=csv) and PNG of each chart
  * Each drawn chart is an <svg data-kind="orbit" data-points="N"> so tests can
@@ -139,9 +141,12 @@ const SWEEP_DEFAULTS = {
   campbell: { param: 'speed', from: 0, to: 3000, step: 50 },
   regime_map: { param: 'speed', from: 500, to: 3000, step: 250 },
   continuation: { param: 'speed', from: 500, to: 3000, step: 50 },
+  unbalance_response: { param: 'speed', from: 0, to: 3000, step: 50 },
 };
 // analyses with no sweep, and those whose points are periodic orbits
 const UNSWEPT = ['response', 'periodic'];
+// the linear analyses over speed: no run speed, no rub, no solver, no DOF
+const LINEAR = ['campbell', 'unbalance_response'];
 let presetModel = null;       // the selected preset's model (GET /v1/presets/{name})
 
 function field(name) { return form.elements.namedItem(name); }
@@ -158,7 +163,7 @@ function updateFormFor(analysis) {
   const sweep = SWEEP_DEFAULTS[analysis];
   if (sweep) {
     field('sweep.param').value = sweep.param;
-    field('sweep.param').disabled = analysis === 'campbell';
+    field('sweep.param').disabled = LINEAR.includes(analysis);
     for (const k of ['from', 'to', 'step']) field('sweep.' + k).value = sweep[k];
   }
   disableSwept();
@@ -249,11 +254,11 @@ function requestFromForm() {
   const sweeping = !UNSWEPT.includes(analysis);
   const param = sweeping ? sweptParam('sweep') : null;
   const yparam = analysis === 'regime_map' ? sweptParam('sweep.y') : null;
-  if (analysis !== 'campbell' && param !== 'speed' && yparam !== 'speed') req.speed = num('speed');
+  if (!LINEAR.includes(analysis) && param !== 'speed' && yparam !== 'speed') req.speed = num('speed');
   req.attitude = field('attitude').value;
   if (param !== 'G' && yparam !== 'G') req.G = num('G');
   const def = form.dataset.defaultNode;
-  if (analysis !== 'campbell') {
+  if (!LINEAR.includes(analysis)) {
     req.rub = rubFlags();
     const solver = {};
     for (const k of ['transient_revs', 'record_revs', 'steps_per_rev']) {
@@ -268,7 +273,7 @@ function requestFromForm() {
   }
   const lyapunov = num('output.lyapunov');
   if (lyapunov && ['response', 'bifurcation', 'regime_map'].includes(analysis)) req.output = { lyapunov };
-  if (analysis === 'response') {
+  if (analysis === 'response' || analysis === 'unbalance_response') {
     const nodes = [...field('output.nodes').selectedOptions].map(o => o.value);
     if (nodes.length && !(nodes.length === 1 && nodes[0] === def)) req.output = Object.assign(req.output || {}, { nodes });
   }
@@ -282,7 +287,7 @@ function requestFromForm() {
   } else if (sweeping) {
     req.sweep = { param, from: num('sweep.from'), to: num('sweep.to'), step: num('sweep.step') };
     const dof = field('sweep.dof').value;
-    if (analysis !== 'campbell' && dof && dof !== def + '.y') req.sweep.dof = dof;
+    if (!LINEAR.includes(analysis) && dof && dof !== def + '.y') req.sweep.dof = dof;
     if (analysis === 'continuation') {
       const max = num('sweep.max_points');
       if (max !== undefined) req.sweep.max_points = max;
@@ -982,7 +987,7 @@ const paramLabel = p => PARAM_LABELS[p] || p;
 const um = a => a.map(v => (v === null ? NaN : v * UM));
 const opt = { log: false, lines: false };   // plot options from the result panel
 
-const sweepOf = r => r.bifurcation || r.waterfall || r.campbell || r.regime_map || null;
+const sweepOf = r => r.bifurcation || r.waterfall || r.campbell || r.regime_map || r.unbalance_response || null;
 const paramOf = r => { const s = sweepOf(r); return s ? s.param || (r.request.sweep || {}).param || 'speed' : null; };
 REGIME_COLOURS['quasi-periodic-forced'] = '#9467bd';
 REGIME_COLOURS.failed = '#000000';
@@ -1100,9 +1105,9 @@ function conditions(r) {
     const name = { speed: 'speed Ω', G: 'G' }[param] || param, unit = PARAM_UNITS[param];
     parts.push(v.length ? `${name} swept ${fmt(v[0])}…${fmt(v[v.length - 1])}${unit ? ' ' + unit : ''} (${v.length} points)` : `${name} swept`);
   }
-  if (q.analysis !== 'campbell' && param !== 'speed' && q.speed !== undefined) parts.push(`Ω = ${fmt(q.speed)} rad/s`);
+  if (!LINEAR.includes(q.analysis) && param !== 'speed' && q.speed !== undefined) parts.push(`Ω = ${fmt(q.speed)} rad/s`);
   if (q.attitude && q.attitude !== 'none') parts.push(param === 'G' ? q.attitude : `${q.attitude}, G = ${fmt(q.G || 0)}`);
-  else if (param !== 'G' && q.analysis !== 'campbell') parts.push('no maneuver');
+  else if (param !== 'G' && !LINEAR.includes(q.analysis)) parts.push('no maneuver');
   const rub = Object.keys(q.rub || {}).filter(d => q.rub[d]).sort();
   if (rub.length) parts.push('rub ' + rub.join(', '));
   return parts.join(' · ');
@@ -1246,6 +1251,43 @@ function campbellCharts(r) {
   return [freq, zeta];
 }
 
+/* The unbalance response's Bode plot: the orbit's semi-major axis (µm, log
+ * axis) against speed, one series per node (colour) and excitation line
+ * (dash), failed speeds marked; under it the phase of x in degrees, made
+ * continuous along the speeds (undefined where x does not move). */
+function unbalanceCharts(r) {
+  const u = r.unbalance_response, speeds = u.speeds, lines = u.lines || [];
+  const dashes = ['none', '5 3', '2 3', '6 2 2 2'];
+  const major = [], phase = [];
+  lines.forEach((l, li) => (l.nodes || []).forEach((e, ni) => {
+    const name = Model.label(e, r.request.model);
+    const common = { label: lines.length > 1 ? `${name}, ${l.label}` : name, x: speeds,
+      colour: PALETTE[ni % PALETTE.length], dash: dashes[li % dashes.length], group: `${l.label}-${e.node}` };
+    major.push(Object.assign({ y: e.major.map(v => (v === null ? NaN : v * UM)) }, common));
+    let prev = null, shift = 0;
+    const deg = e.x_phase.map((p, i) => {
+      if (p === null || !e.x_amp[i]) return NaN;
+      const d = p * 180 / Math.PI;
+      if (prev !== null) shift -= 360 * Math.round((d + shift - prev) / 360);
+      prev = d + shift;
+      return prev;
+    });
+    phase.push(Object.assign({ y: deg }, common));
+  }));
+  const xrange = speeds.length > 1 ? [Math.min(...speeds), Math.max(...speeds)] : undefined;
+  const amp = chart('unbalance_response', {
+    title: 'Unbalance response: ' + conditions(r), xlabel: 'speed Ω (rad/s)', ylabel: 'orbit semi-major axis (µm)',
+    series: major, logY: true, xrange,
+    failed: (u.failures || []).map(f => ({ value: f.value, text: failureText(f, 'speed') })),
+    failedLabel: `failed (${(u.failures || []).length} of ${speeds.length})`,
+  });
+  const ph = chart('unbalance-phase', {
+    title: 'Phase of x (x = x_amp cos(ωt + phase))', xlabel: 'speed Ω (rad/s)', ylabel: 'phase of x (°)',
+    series: phase, xrange, height: 260,
+  });
+  return [amp, ph];
+}
+
 function failuresTable(r) {
   const s = sweepOf(r);
   if (!s || !(s.failures || []).length) return null;
@@ -1281,6 +1323,13 @@ function summary(r) {
   if (s && (s.failures || []).length) parts.push(`${s.failures.length} of ${(s.values || s.speeds || s.regime.flat()).length} points failed`);
   if (r.regime_map) parts.push(Object.entries(r.regime_map.counts).map(([k, v]) => `${v} ${k}`).join(', '));
   if (r.campbell) parts.push('critical speeds ' + r.campbell.critical_speeds.map(v => fmt(v)).join(', ') + ' rad/s');
+  for (const l of (r.unbalance_response && r.unbalance_response.lines) || []) {
+    for (const e of l.nodes || []) {   // each node's largest semi-major axis and its speed
+      let k = -1;
+      e.major.forEach((v, i) => { if (v !== null && (k < 0 || v > e.major[k])) k = i; });
+      if (k >= 0) parts.push(`${e.node} ${l.label} peak ${fmt(e.major[k] * UM)} µm at ${fmt(r.unbalance_response.speeds[k])} rad/s`);
+    }
+  }
   if (r.stats) parts.push(`${r.stats.steps} steps in ${fmt(r.stats.wall_s)} s`);
   return parts.join(' · ');
 }
@@ -1323,6 +1372,7 @@ function renderRuns() {
     if (r.waterfall) figures.push(figure(waterfallChart(r), stem + '-waterfall.png'));
     if (r.regime_map) figures.push(figure(regimeMapChart(r), stem + '-map.png'));
     if (r.campbell) campbellCharts(r).forEach((svg, i) => figures.push(figure(svg, stem + (i ? '-zeta.png' : '-campbell.png'))));
+    if (r.unbalance_response) unbalanceCharts(r).forEach((svg, i) => figures.push(figure(svg, stem + (i ? '-phase.png' : '-bode.png'))));
     // stability.js: continuation, Floquet multipliers, Lyapunov exponents
     for (const [member, draw] of ((window.RotordStability && window.RotordStability.plots) || [])) {
       const svg = r[member] && draw(r);
@@ -1394,9 +1444,10 @@ function csvTables(r) {
     continuation: r.continuation, bifurcation_points: r.continuation,
     multipliers: r.periodic || r.continuation,
     lyapunov: r.lyapunov || (r.bifurcation && r.bifurcation.lyapunov),
+    unbalance_response: r.unbalance_response,
   };
   const names = Object.keys(has).filter(t => has[t]);
-  const main = ['bifurcation', 'waterfall', 'campbell', 'regime_map', 'continuation'].find(t => r[t]) ||
+  const main = ['bifurcation', 'waterfall', 'campbell', 'regime_map', 'continuation', 'unbalance_response'].find(t => r[t]) ||
     (r.periodic ? 'multipliers' : 'orbit');
   return names.includes(main) ? [main].concat(names.filter(t => t !== main)) : names;
 }

@@ -11,6 +11,8 @@
  *      followed over SSE (/events read through fetch, with the token);
  *   5. the orbit and spectrum charts are drawn with data and labelled axes;
  *   6. a bifurcation (points by regime) and a Campbell diagram are drawn;
+ *      the form builds an unbalance response (speed sweep, output nodes, no
+ *      rub) whose Bode chart (per node), phase and CSV tables are shown;
  *   7. a running job is cancelled from the job list;
  *   8. a job opens from its link (#job=ID): the clearance circle of the
  *      rubbing disk, the legend outside the data, the model drawing;
@@ -174,6 +176,51 @@ async function main() {
     check('the Campbell chart has the modes, the 1x line and the critical speeds',
       Number(await camp.getAttribute('data-series')) === 13 && campText.includes('1x (f = Ω)') &&
       ['579', '1715', '2915'].every(c => campText.includes(c)), campText.slice(-8).join('|'));
+
+    // The unbalance response (Bode): Campbell's fields plus the output nodes, no rub, no solver.
+    await page.selectOption('select[name=analysis]', 'unbalance_response');
+    const visible = async sel => page.isVisible(sel);
+    const ubForm = {
+      sweep: await visible('input[name="sweep.from"]'), nodes: await visible('select[name="output.nodes"]'),
+      attitude: await visible('select[name=attitude]'), G: await visible('input[name=G]'),
+      speed: await visible('input[name=speed]'), rub: await visible('fieldset.rub'),
+      solver: await visible('input[name="solver.transient_revs"]'), dof: await visible('select[name="sweep.dof"]'),
+      path: await visible('input[name="sweep.path"]'), paramFixed: await page.isDisabled('select[name="sweep.param"]'),
+      param: await page.inputValue('select[name="sweep.param"]'),
+    };
+    check('unbalance response: speed sweep (param fixed), output nodes, attitude and G; no speed, rub, solver or DOF',
+      ubForm.sweep && ubForm.nodes && ubForm.attitude && ubForm.G && !ubForm.speed && !ubForm.rub && !ubForm.solver &&
+      !ubForm.dof && !ubForm.path && ubForm.paramFixed && ubForm.param === 'speed', JSON.stringify(ubForm));
+    await page.selectOption('select[name="output.nodes"]', ['disk1', 'bearing1']);
+    await page.fill('input[name="sweep.from"]', '300');
+    await page.fill('input[name="sweep.to"]', '900');
+    await page.fill('input[name="sweep.step"]', '300');
+    const ubReq = JSON.parse(await page.textContent('#request-json'));
+    check('the form builds the unbalance_response request', JSON.stringify(ubReq) === JSON.stringify({
+      analysis: 'unbalance_response', attitude: 'pitch', G: 5, output: { nodes: ['disk1', 'bearing1'] },
+      sweep: { param: 'speed', from: 300, to: 900, step: 300 } }), JSON.stringify(ubReq));
+    await page.click('#submit');
+    const bode = await page.waitForSelector('#plots svg[data-kind=unbalance_response]', { timeout: 30000 });
+    const bodeInfo = await bode.evaluate(s => ({ series: s.dataset.series, points: s.dataset.points,
+      paths: s.querySelectorAll('path.series').length, legend: [...s.querySelectorAll('.legend-label')].map(t => t.textContent),
+      labels: [...s.querySelectorAll('text')].map(t => t.textContent) }));
+    check('the unbalance response is drawn: semi-major axis over speed, one curve per node (log axis)',
+      bodeInfo.series === '2' && bodeInfo.points === '6' && bodeInfo.paths === 2 &&
+      bodeInfo.legend.join() === 'disk1 (shaft node 2),bearing1 (shaft node 1)' &&
+      bodeInfo.labels.includes('orbit semi-major axis (µm)') && bodeInfo.labels.includes('speed Ω (rad/s)') &&
+      bodeInfo.labels.some(l => /^Unbalance response: speed Ω swept 300…900 rad\/s \(3 points\) · pitch, G = 5$/.test(l)),
+      JSON.stringify(bodeInfo));
+    check('with the phase of x beside it', await page.$eval('#plots svg[data-kind=unbalance-phase]',
+      s => s.dataset.points === '6' && s.dataset.series === '2'));
+    const ubCsv = await page.$$eval('#csv-table option', os => os.map(o => o.value).join(' '));
+    const [ubDownload] = await Promise.all([page.waitForEvent('download'), page.click('#download-csv')]);
+    const ubText = fs.readFileSync(await ubDownload.path()).toString().split('\n');
+    check('its CSV tables: unbalance_response (the daemon\'s, one row per node and speed), failures',
+      ubCsv === 'unbalance_response failures' && ubText[0] === 'line,ratio,node,speed [rad/s],x_amp [m],x_phase [rad],' +
+      'y_amp [m],y_phase [rad],major [m],minor [m],whirl_index' && ubText.length === 1 + 6 + 1 &&
+      /^1x,1,disk1,300,/.test(ubText[1]) && /^1x,1,bearing1,900,/.test(ubText[6]), `${ubCsv} ${ubText.slice(0, 2)}`);
+    check('the summary names each node\'s peak', /disk1 1x peak [0-9.]+ µm at [0-9.]+ rad\/s/.test(
+      await page.textContent('#result-summary')), await page.textContent('#result-summary'));
 
     // Cancel a long sweep from the job list.
     await page.selectOption('select[name=analysis]', 'bifurcation');

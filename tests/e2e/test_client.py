@@ -31,6 +31,8 @@ PAPER = {"analysis": "response", "speed": 2400, "attitude": "pitch", "G": 5,
 # A sweep that runs for many seconds on 2 workers (cancelled by the tests).
 LONG = {"analysis": "bifurcation", "sweep": {"param": "speed", "from": 500, "to": 3000,
                                              "step": 5}}
+UNBALANCE = {"analysis": "unbalance_response", "sweep": {"values": [300, 600, 900]},
+             "output": {"nodes": ["disk1", "bearing1"]}}
 D = None
 
 
@@ -155,6 +157,24 @@ def test_cli_commands():
         json.dump({"analysis": "response", "G": -1}, f)
     rc, out, err = cli("submit", bad)
     check(rc == 2 and "/G" in err, (rc, err))
+    # an unbalance response: its table is the CSV's default, the stdlib table equals it
+    job = client().submit(UNBALANCE)
+    client().wait(job["id"], timeout=30)
+    rc, out, err = cli("result", job["id"][:8], "--csv")
+    rows = list(csv.reader(io.StringIO(out)))
+    check(rc == 0 and rows[0] == ["line", "ratio", "node", "speed [rad/s]", "x_amp [m]",
+                                  "x_phase [rad]", "y_amp [m]", "y_phase [rad]", "major [m]",
+                                  "minor [m]", "whirl_index"] and len(rows) == 7, (rc, out, err))
+    table = client().result(job["id"]).table()
+    check(list(table) == rows[0] and list(table["line"]) == [r[0] for r in rows[1:]] and
+          list(table["node"]) == [r[2] for r in rows[1:]] == ["disk1"] * 3 + ["bearing1"] * 3,
+          table)
+    for k, col in enumerate(rows[0]):
+        if col not in ("line", "node"):   # numbers: the same doubles as the CSV's
+            check([float(v) for v in table[col]] == [float(r[k]) for r in rows[1:]], col)
+    rc, out, err = cli("list", "--analysis", "unbalance_response")
+    check(rc == 0 and [j["analysis"] for j in json.loads(out)["jobs"]] == ["unbalance_response"],
+          (rc, out, err))
     rc, out, err = cli("list", env={"ROTORD_TOKEN": "nope"})
     check(rc == 1 and "401" in err, (rc, err))
 
@@ -294,7 +314,13 @@ def test_plot():
     c.wait(job["id"], timeout=30)
     with open(camp, "w") as f:
         json.dump(c.result(job["id"]), f)
-    for src, kinds in ((resp, ["orbit", "spectrum"]), (camp, ["campbell"])):
+    ub = os.path.join(work, "ub.json")
+    job = c.submit(UNBALANCE)
+    c.wait(job["id"], timeout=30)
+    with open(ub, "w") as f:
+        json.dump(c.result(job["id"]), f)
+    for src, kinds in ((resp, ["orbit", "spectrum"]), (camp, ["campbell"]),
+                       (ub, ["unbalance_response"])):
         rc, out, err = cli("plot", src, "-o", work, python="/usr/bin/python3")
         check(rc == 0, err)
         made = out.split()

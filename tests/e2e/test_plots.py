@@ -3,8 +3,10 @@ to_dataframe equal to the daemon's CSV, plot functions that return figures
 (PNG at a chosen dpi, PDF, SVG; the backend rule), the paper-ready
 details (clearance circles, spectrum axis, titles, heat-map waterfall,
 legends outside, Campbell damping ratio and extra lines, failed points
-marked with reasons), multi-shaft documents, the model drawing, the
-pip-installable package and the example notebook.
+marked with reasons), the unbalance response (its table against the CSV
+of the daemon and of build/rotor, failed speeds, the Bode plot), multi-shaft
+documents, the model drawing, the pip-installable package and the example
+notebook.
 
 Needs numpy and matplotlib (pandas and nbconvert for two tests): the e2e
 runner's python3 has neither, so this file re-runs itself under Debian's
@@ -27,6 +29,7 @@ except ImportError:
 import copy  # noqa: E402
 import io  # noqa: E402
 import json  # noqa: E402
+import math  # noqa: E402
 import shutil  # noqa: E402
 import struct  # noqa: E402
 import subprocess  # noqa: E402
@@ -54,6 +57,10 @@ WATERFALL = {"analysis": "waterfall", "speed": 2400, "attitude": "yaw",
              "rub": {"disk1": True, "disk2": True},
              "sweep": {"param": "G", "values": [2.5, 5, 7.5, 10]}, "solver": FAST}
 CAMPBELL = {"analysis": "campbell", "sweep": {"from": 0, "to": 3000, "step": 100}}
+UNBALANCE = {"analysis": "unbalance_response", "sweep": {"values": [300, 600, 900]},
+             "output": {"nodes": ["disk1", "bearing1"]}}
+UNBALANCE_HEADER = ["line", "ratio", "node", "speed [rad/s]", "x_amp [m]", "x_phase [rad]",
+                    "y_amp [m]", "y_phase [rad]", "major [m]", "minor [m]", "whirl_index"]
 REGIME_MAP = {"analysis": "regime_map", "attitude": "pitch", "rub": {"disk1": True, "disk2": True},
               "sweep": {"x": {"param": "speed", "values": [1200, 2400, 1800]},
                         "y": {"param": "G", "values": [4, 0]}}, "solver": FAST}
@@ -125,29 +132,17 @@ def test_to_dataframe_equals_the_daemons_csv():
     if importlib.util.find_spec("pandas") is None:
         print("SKIP to_dataframe: no pandas (sudo apt-get install python3-pandas)")
         return
-    import pandas as pd
     c = client()
     for name, tables in (("RESPONSE", ["orbit", "spectrum", "peaks", "poincare", "rub"]),
                          ("BIFURCATION", [None, "failures"]), ("WATERFALL", [None]),
                          ("CAMPBELL", [None]), ("REGIME_MAP", [None, "failures"]),
                          ("PERIODIC", [None, "poincare"]),
                          ("CONTINUATION", [None, "bifurcation_points", "multipliers"]),
-                         ("EXPONENTS", ["lyapunov"]), ("BIF_EXPONENTS", ["lyapunov"])):
+                         ("EXPONENTS", ["lyapunov"]), ("BIF_EXPONENTS", ["lyapunov"]),
+                         ("UNBALANCE", [None, "unbalance_response", "failures"])):
         r = result(name)
         for t in tables:
-            a = r.to_dataframe(t)
-            b = pd.read_csv(io.StringIO(c.result_csv(job_id(name), t)),
-                            float_precision="round_trip", keep_default_na=False,
-                            na_values=[""])
-            check(list(a.columns) == list(b.columns) and len(a) == len(b), (name, t))
-            for col in a.columns:
-                x, y = a[col], b[col]
-                if x.dtype.kind == "f" or y.dtype.kind == "f":
-                    check(np.array_equal(x.astype(float), y.astype(float), equal_nan=True),
-                          (name, t, col))
-                else:
-                    check([("" if v is None or v != v else str(v)) for v in x]
-                          == [("" if v != v else str(v)) for v in y], (name, t, col))
+            same_frame(r.to_dataframe(t), c.result_csv(job_id(name), t), (name, t))
     check(len(result("BIFURCATION").to_dataframe("failures")) == 2)
     # the stability tables hold the document's rows
     br = result("CONTINUATION").to_dataframe()
@@ -162,6 +157,82 @@ def test_to_dataframe_equals_the_daemons_csv():
           len(fm) == len(result("PERIODIC")["periodic"]["multipliers"]) and
           fm["modulus"].is_monotonic_decreasing, fm.head())
     check(len(result("BIF_EXPONENTS").to_dataframe("lyapunov")) == 3 * 2)
+
+
+def same_frame(a, text, what):
+    """The DataFrame a equals the CSV text read by pandas: columns, rows,
+    numbers to the last bit (NaN for an empty field), text as text."""
+    import pandas as pd
+    b = pd.read_csv(io.StringIO(text), float_precision="round_trip", keep_default_na=False,
+                    na_values=[""])
+    check(list(a.columns) == list(b.columns) and len(a) == len(b),
+          (what, list(a.columns), list(b.columns), len(a), len(b)))
+    for col in a.columns:
+        x, y = a[col], b[col]
+        if x.dtype.kind == "f" or y.dtype.kind == "f":
+            check(np.array_equal(x.astype(float), y.astype(float), equal_nan=True), (what, col))
+        else:
+            check([("" if v is None or v != v else str(v)) for v in x]
+                  == [("" if v != v else str(v)) for v in y], (what, col))
+
+
+def unbalance_with_a_failure():
+    """The UNBALANCE result with its second speed failed, as the daemon
+    writes one: null in every array there, a failures entry."""
+    r = copy.deepcopy(result("UNBALANCE"))
+    u = r["unbalance_response"]
+    for line in u["lines"]:
+        for e in line["nodes"]:
+            for k in ("x_amp", "x_phase", "y_amp", "y_phase", "major", "minor", "whirl_index"):
+                e[k][1] = None
+    u["failures"] = [{"index": 1, "value": 600.0,
+                      "problem": {"title": "Run failed", "cause": "singular",
+                                  "detail": "the dynamic stiffness is singular, at 600"}}]
+    return rotorclient.Result(r)
+
+
+def test_unbalance_response_table():
+    """The unbalance response's table: the default, columns and rows as the
+    CSV of the daemon (to_dataframe, above) and of build/rotor csv, with a
+    failed speed's empty fields and the failures table too."""
+    r = result("UNBALANCE")
+    check(r.analysis == "unbalance_response" and r.default_table() == "unbalance_response" and
+          r.param == "speed", (r.analysis, r.default_table()))
+    check(r.tables() == ["failures", "unbalance_response"], r.tables())
+    t = r.table()
+    check(list(t) == UNBALANCE_HEADER, list(t))
+    check(t["node"] == ["disk1"] * 3 + ["bearing1"] * 3 and t["line"] == ["1x"] * 6, t["node"])
+    line = r["unbalance_response"]["lines"][0]
+    check(np.array_equal(t["major [m]"], line["nodes"][0]["major"] + line["nodes"][1]["major"]))
+    check(list(t["speed [rad/s]"]) == [300, 600, 900] * 2, t["speed [rad/s]"])
+    u = r.unbalance("bearing1")
+    check(isinstance(u.major, np.ndarray) and u.line == "1x" and u.ratio == 1 and
+          list(u.speed) == [300, 600, 900] and u.major[2] == line["nodes"][1]["major"][2], u)
+    check(u.label == "bearing1 (shaft node 1)" and r.unbalance().node == "disk1", u.label)
+    try:
+        r.unbalance("disk2")
+        raise AssertionError("a node that is not output")
+    except KeyError as e:
+        check("disk1, bearing1" in str(e), e)
+    import importlib.util
+    if importlib.util.find_spec("pandas") is None:
+        print("SKIP unbalance tables offline: no pandas")
+        return
+    bad = unbalance_with_a_failure()
+    check([f["value"] for f in bad.failures] == [600.0], bad.failures)
+    path = os.path.join(D.tmp.name, "unbalance-failed.json")
+    with open(path, "w") as f:
+        json.dump(bad, f)
+    for table in (None, "unbalance_response", "failures"):
+        p = subprocess.run([os.path.join(BUILD, "rotor"), "csv", path] +
+                           (["--table", table] if table else []), capture_output=True, text=True)
+        check(p.returncode == 0, p.stderr)
+        same_frame(bad.to_dataframe(table), p.stdout, ("rotor csv", table))
+    df = bad.to_dataframe()
+    check(int(df["major [m]"].isna().sum()) == 2 and df["major [m]"].isna().tolist()
+          == [False, True, False] * 2, df)
+    fl = bad.to_dataframe("failures")
+    check(list(fl["speed [rad/s]"]) == [600.0] and list(fl["cause"]) == ["singular"], fl)
 
 
 def test_figures_returned_and_saved_as_png_pdf_svg():
@@ -259,6 +330,8 @@ def test_titles_state_the_conditions():
     check("Ω = " not in t, t)
     t = plot.title(result("CAMPBELL"))
     check("speed Ω swept 0…3000 rad/s" in t and "rub" not in t, t)
+    t = plot.title(result("UNBALANCE"))
+    check(t == "speed Ω swept 300…900 rad/s (3 points)", t)   # linear: no rub, no run speed
 
 
 def test_waterfall_is_a_heat_map():
@@ -341,6 +414,62 @@ def test_campbell_damping_ratio_and_lines():
     check(len(fig.axes) == 1 and len(by_gid(fig, "line-0.5x")) == 1)
     check(np.allclose(two.get_ydata(), [0, 2 * 3000]), two.get_ydata())
     check(legend_outside(fig, fig.axes[0]), "campbell legend inside")
+
+
+def test_unbalance_bode_plot_png_and_pdf():
+    """The Bode plot: semi-major axis (µm, log) and the phase of x (degrees)
+    against speed, one curve per node; the CLI writes it as PNG and PDF; a
+    failed speed is a gap, marked and explained."""
+    r = result("UNBALANCE")
+    fig = plot.unbalance_response(r)
+    nodes = r["unbalance_response"]["lines"][0]["nodes"]
+    ax = fig.axes[0]
+    phase_ax = [a for a in fig.axes if a.get_gid() == "phase-axes"]
+    check(ax.get_yscale() == "log" and len(phase_ax) == 1, "no log amplitude or no phase panel")
+    check(ax.get_ylabel() == "orbit semi-major axis (µm)" and
+          phase_ax[0].get_xlabel() == "speed Ω (rad/s)", (ax.get_ylabel(), phase_ax[0].get_xlabel()))
+    for e in nodes:
+        amp = by_gid(fig, "bode-1x-" + e["node"])
+        ph = by_gid(fig, "bode-1x-%s-phase" % e["node"])
+        check(len(amp) == 1 and len(ph) == 1, e["node"])
+        check(np.allclose(amp[0].get_xdata(), [300, 600, 900]), amp[0].get_xdata())
+        check(np.allclose(amp[0].get_ydata(), np.array(e["major"]) * 1e6), amp[0].get_ydata())
+        check(np.allclose(ph[0].get_ydata(), np.unwrap(e["x_phase"]) * 180 / np.pi),
+              (ph[0].get_ydata(), e["x_phase"]))
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    check(labels == ["disk1 (shaft node 2)", "bearing1 (shaft node 1)"], labels)
+    check(legend_outside(fig, ax), "Bode legend inside")
+    check(ax.get_title().startswith("Unbalance response: speed Ω swept 300…900 rad/s"), ax.get_title())
+    # the phase wraps at ±180 in the document: drawn continuous, or as given
+    got = plot.unwrap_degrees([math.radians(170), math.radians(-175), None, math.radians(-100)])
+    check(np.allclose(got, [170, 185, np.nan, 260], equal_nan=True), got)
+    raw = by_gid(plot.unbalance_response(r, unwrap=False), "bode-1x-disk1-phase")[0]
+    check(np.allclose(raw.get_ydata(), np.degrees(nodes[0]["x_phase"])), raw.get_ydata())
+    # a failed speed: a gap in each curve, a cross at 600 rad/s, its reason
+    bad = unbalance_with_a_failure()
+    fig = plot.unbalance_response(bad)
+    check(np.isnan(by_gid(fig, "bode-1x-disk1")[0].get_ydata()[1]))
+    marks = by_gid(fig, "failed-points")
+    check(len(marks) == 1 and list(np.asarray(marks[0].get_offsets())[:, 0]) == [600.0] and
+          marks[0].get_label() == "failed (1 of 3)", marks and marks[0].get_label())
+    check("speed = 600 rad/s: singular" in by_gid(fig, "failure-reasons")[0].get_text())
+    # plot_result and the CLI: PNG and PDF under the kind's name
+    work = tempfile.mkdtemp(dir=D.tmp.name)
+    paths = plot.plot_result(r, work, stem="ub", formats=("png", "pdf"))
+    check(sorted(os.path.basename(p) for p in paths) == ["ub-unbalance_response.pdf",
+                                                         "ub-unbalance_response.png"], paths)
+    src = os.path.join(work, "bode.json")
+    with open(src, "w") as f:
+        json.dump(r, f)
+    p = subprocess.run([sys.executable, "-m", "rotorclient", "plot", src, "-o", work, "--format",
+                        "png,pdf", "--dpi", "60", "--kind", "unbalance_response"],
+                       capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=CLIENT_PATH))
+    made = p.stdout.split()
+    check(p.returncode == 0 and [os.path.basename(m) for m in made] ==
+          ["bode-unbalance_response.png", "bode-unbalance_response.pdf"], (made, p.stderr))
+    check(png_size(made[0]) == (9 * 60, int(6.5 * 60)), png_size(made[0]))
+    with open(made[1], "rb") as f:
+        check(f.read(5) == b"%PDF-")
 
 
 def multishaft_result():
@@ -502,11 +631,13 @@ def test_notebook_executes():
 
 if __name__ == "__main__":
     sys.exit(run_with_daemon([test_numpy_arrays_and_nan, test_to_dataframe_equals_the_daemons_csv,
+                              test_unbalance_response_table,
                               test_figures_returned_and_saved_as_png_pdf_svg, test_backend_rule,
                               test_orbit_clearance_circles, test_spectrum_axis_and_log,
                               test_titles_state_the_conditions, test_waterfall_is_a_heat_map,
                               test_regime_map_heat_map_png_and_pdf,
                               test_failed_points_marked_counted_and_explained,
-                              test_campbell_damping_ratio_and_lines, test_several_shafts_documents,
+                              test_campbell_damping_ratio_and_lines,
+                              test_unbalance_bode_plot_png_and_pdf, test_several_shafts_documents,
                               test_draw_command_and_drawing, test_pip_install_in_a_venv,
                               test_notebook_executes], D))

@@ -226,7 +226,8 @@ def summarise(result):
     regime (the result's own label; for a response, the label of its
     Poincare samples by core's rule, rotorclient.regime), each rubbing
     disk's contact fraction and peak normal force, and for sweeps the
-    regimes, failed points and critical speeds."""
+    regimes, failed points and critical speeds; for an unbalance response
+    the first node's largest semi-major axis and its speed."""
     row = {}
     orbit = result.get("orbit") or []
     if orbit:
@@ -252,7 +253,8 @@ def summarise(result):
             row["contact_fraction_max"] = max(r.get("contact_fraction", 0) for r in rub.values())
             row["max_normal_force_max [N]"] = max(r.get("max_normal_force", 0)
                                                   for r in rub.values())
-    sweep = result.get("bifurcation") or result.get("waterfall") or result.get("campbell")
+    sweep = (result.get("bifurcation") or result.get("waterfall") or result.get("campbell") or
+             result.get("unbalance_response"))
     bif = result.get("bifurcation")
     if bif:
         counts = {}
@@ -266,6 +268,14 @@ def summarise(result):
     if camp:
         row["critical_speeds [rad/s]"] = " ".join("%.1f" % s
                                                   for s in camp.get("critical_speeds", []))
+    unb = result.get("unbalance_response")
+    if isinstance(unb, dict) and unb.get("lines") and unb["lines"][0].get("nodes"):
+        e = unb["lines"][0]["nodes"][0]
+        peak = max(((m, s) for m, s in zip(e.get("major") or [], unb.get("speeds") or [])
+                    if m is not None), default=None)
+        if peak:
+            row["node"] = e.get("node")
+            row["major_max [m]"], row["major_max_speed [rad/s]"] = peak
     row["wall [s]"] = (result.get("stats") or {}).get("wall_s")
     return row
 

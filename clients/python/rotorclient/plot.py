@@ -17,6 +17,9 @@ a matplotlib Figure; nothing is written unless you save it::
   campbell     damped natural frequencies and damping ratio over speed,
                the 1x line (``lines=(0.5, 1, 2)`` for more), critical speeds
   regime_map   a heat map of regime labels over two parameters
+  unbalance_response  the Bode plot of the linear unbalance response: the
+               orbit's semi-major axis (log) and the phase of x (degrees)
+               against speed, one curve per node and excitation line
   model        a drawing of the rotor (rotorclient.draw)
   continuation, periodic, stability   plot_stability.py (docs/stability.md)
 
@@ -48,6 +51,8 @@ REGIME_COLOURS = {"period-1": "#1f77b4", "period-n": "#2ca02c", "quasi-periodic"
                   "chaotic": "#d62728", "unresolved": "#7f7f7f", "failed": "#000000"}
 OTHER_REGIME = "#bcbd22"   # a label this client does not know yet
 FAILED_COLOUR = "#d62728"
+LINEAR_ANALYSES = ("campbell", "unbalance_response")   # no run speed, no rub
+LINE_STYLES = ("-", "--", "-.", ":")   # unbalance response: one per excitation line
 FORMATS = ("png", "pdf", "svg")
 SIGNIFICANT = 0.01   # a peak of at least 1 % of the largest amplitude counts
 MAX_REASONS = 6      # failure reasons written under a plot
@@ -146,17 +151,18 @@ def title(result):
     parts = []
     if param:
         parts.append(swept_text(r))
-    if req.get("analysis") != "campbell" and param != "speed" and "speed" in req:
+    linear = req.get("analysis") in LINEAR_ANALYSES
+    if not linear and param != "speed" and "speed" in req:
         parts.append("Ω = %s rad/s" % _fmt(req["speed"]))
     att = req.get("attitude", "none")
     if att != "none":
         parts.append(att if param == "G" else "%s, G = %s" % (att, _fmt(req.get("G", 0))))
-    elif param != "G" and req.get("analysis") != "campbell":
+    elif param != "G" and not linear:
         parts.append("no maneuver")
     rub = [d for d, on in sorted((req.get("rub") or {}).items()) if on]
     if rub:
         parts.append("rub " + ", ".join(rub))
-    elif req.get("analysis") != "campbell" and "rub" in req:
+    elif not linear and "rub" in req:
         parts.append("no rub")
     return " · ".join(parts) or "paper model"
 
@@ -498,6 +504,76 @@ def campbell(result, lines=(1,), zeta=True, figsize=(9, 6.5)):
     return _finish(fig)
 
 
+def unwrap_degrees(phases):
+    """Phases (rad; None where a speed failed or the amplitude is 0) in
+    degrees, made continuous along the speeds (a jump of more than 180°
+    between neighbours is taken as a wrap); None -> NaN."""
+    out, prev, shift = [], None, 0.0
+    for v in phases:
+        if v is None:
+            out.append(math.nan)
+            continue
+        d = math.degrees(v)
+        if prev is not None:
+            shift -= 360.0 * round((d + shift - prev) / 360.0)
+        prev = d + shift
+        out.append(prev)
+    return out
+
+
+def unbalance_response(result, nodes=None, unwrap=True, figsize=(9, 6.5)):
+    """The Bode plot of an unbalance response: the semi-major axis of each
+    output node's orbit ellipse (µm, log scale) and, below, the phase of
+    its x motion (x(t) = x_amp cos(w t + x_phase), degrees; unwrap=False
+    for the daemon's -180..180) against speed; one curve per node (colour)
+    and excitation line (line style; "1x" alone for one shaft).  nodes
+    limits the curves; failed speeds are marked with their reasons."""
+    r = Result(result)
+    u = r["unbalance_response"]
+    speeds = list(u["speeds"])
+    fig = _new_figure(figsize)
+    _reserve_reason_space(fig, r)
+    ax, axp = fig.subplots(2, 1, sharex=True, height_ratios=(2.2, 1))
+    colours = _pyplot().rcParams["axes.prop_cycle"].by_key()["color"]
+    lines = u.get("lines") or []
+    drawn = 0
+    for li, ln in enumerate(lines):
+        style = LINE_STYLES[li % len(LINE_STYLES)]
+        entries = [e for e in ln.get("nodes") or [] if not nodes or e["node"] in nodes]
+        for ni, e in enumerate(entries):
+            name = model_mod.entry_label(e, r.model)
+            lab = name if len(lines) == 1 else "%s, %s" % (name, ln.get("label", "%gx" % ln["ratio"]))
+            colour = colours[ni % len(colours)]
+            gid = "bode-%s-%s" % (ln.get("label", li), e["node"])
+            major = [math.nan if v is None or v <= 0 else v * UM for v in e["major"]]
+            ax.plot(speeds, major, style, color=colour, lw=1.1, label=lab, gid=gid)
+            # the phase is undefined where x does not move (at rest)
+            phase = [None if p is None or not a else p for p, a in zip(e["x_phase"], e["x_amp"])]
+            ph = unwrap_degrees(phase) if unwrap else                 [math.nan if p is None else math.degrees(p) for p in phase]
+            axp.plot(speeds, ph, style, color=colour, lw=1.1, label=lab, gid=gid + "-phase")
+            drawn += 1
+    if not drawn:
+        raise ValueError("the result has no unbalance response%s"
+                         % (" of %s" % ", ".join(nodes) if nodes else ""))
+    ax.set_yscale("log")
+    if r.failures:
+        _mark_failures(fig, ax, r, values_of=speeds)
+    if speeds:
+        ax.set_xlim(min(speeds), max(speeds))
+    ax.set_ylabel("orbit semi-major axis (µm)")
+    ax.grid(alpha=0.3, which="both")
+    _legend_outside(ax)
+    ax.set_title("Unbalance response: " + title(r), fontsize="medium")
+    axp.set_ylabel("phase of x (°)")
+    axp.set_xlabel("speed Ω (rad/s)")
+    axp.grid(alpha=0.3)
+    axp.set_gid("phase-axes")
+    if not unwrap:
+        axp.set_ylim(-185, 185)
+        axp.set_yticks([-180, -90, 0, 90, 180])
+    return _finish(fig)
+
+
 def model(doc, figsize=None):
     """A drawing of the model of a result, request or model document
     (rotorclient.draw.draw)."""
@@ -507,7 +583,8 @@ def model(doc, figsize=None):
 
 
 PLOTS = {"orbit": orbit, "spectrum": spectrum, "bifurcation": bifurcation,
-         "waterfall": waterfall, "campbell": campbell, "regime_map": regime_map}
+         "waterfall": waterfall, "campbell": campbell, "regime_map": regime_map,
+         "unbalance_response": unbalance_response}
 # continuation, periodic, stability: plot_stability.py (docs/stability.md)
 from . import plot_stability  # noqa: E402
 PLOTS.update(plot_stability.PLOTS)
@@ -523,7 +600,8 @@ def plot_result(result, out_dir, stem="result", kinds=None, formats=("png",), dp
     available = [k for k in PLOTS if plot_stability.has(k, result)]
     if not available:
         raise ValueError("nothing to plot: not a result document with orbit, spectrum, "
-                         "bifurcation, waterfall, campbell, regime_map, continuation or periodic")
+                         "bifurcation, waterfall, campbell, regime_map, unbalance_response, "
+                         "continuation or periodic")
     wanted = available if not kinds else [k for k in kinds if k in available]
     missing = sorted(set(kinds or []) - set(available))
     if missing:

@@ -7,6 +7,7 @@ importable, else as lists (the client stays standard-library only)::
     r = client.result(job_id)          # or rotorclient.load("result.json")
     o = r.orbit("disk1")                # o.t, o.x, o.y (m), o.label
     s = r.spectrum()                    # s.order, s.freq_hz, s.amp_x, s.amp_y
+    u = r.unbalance("disk1")            # u.speed, u.major (m), u.x_phase (rad), ...
     r.failures                          # failed sweep points
     r.table("spectrum")                 # {column: array}, columns as the CSV's
     r.to_dataframe()                    # pandas, when installed
@@ -28,6 +29,10 @@ except ImportError:  # pragma: no cover - exercised by the stdlib test run
 Series = collections.namedtuple("Series", "node label t x y")
 Spectrum = collections.namedtuple("Spectrum", "node label f_rot_hz order freq_hz amp_x amp_y "
                                               "peaks_x peaks_y")
+# one node of one excitation line of an unbalance response, per speed
+Unbalance = collections.namedtuple("Unbalance", "node label line ratio speed x_amp x_phase y_amp "
+                                                "y_phase major minor whirl_index")
+UNBALANCE_COLUMNS = ("x_amp", "x_phase", "y_amp", "y_phase", "major", "minor", "whirl_index")
 
 PARAM_UNITS = {"speed": "rad/s", "maneuver.v": "m/s", "v": "m/s", "m": "kg", "Id": "kg m^2",
                "Ip": "kg m^2", "e": "m", "phase": "rad", "delta": "m", "k_o": "N/m",
@@ -39,8 +44,10 @@ PARAM_UNITS = {"speed": "rad/s", "maneuver.v": "m/s", "v": "m/s", "m": "kg", "Id
                "cx": "N s/m", "cy": "N s/m", "z": "m", "p_cav": "Pa"}
 TABLES = ("orbit", "spectrum", "peaks", "poincare", "rub", "bifurcation", "waterfall",
           "campbell", "regime_map", "sfd", "failures", "continuation", "bifurcation_points",
-          "multipliers", "lyapunov")
-SWEEPS = ("bifurcation", "waterfall", "campbell", "regime_map")
+          "multipliers", "lyapunov", "unbalance_response")
+SWEEPS = ("bifurcation", "waterfall", "campbell", "regime_map", "unbalance_response")
+# the sections whose failures are failed sweep points (r.sweep)
+SWEEP_SECTIONS = ("bifurcation", "waterfall", "campbell", "unbalance_response")
 
 
 def param_unit(param):
@@ -94,7 +101,7 @@ class Result(dict):
     @property
     def analysis(self):
         return self.request.get("analysis") or next(
-            (k for k in ("bifurcation", "waterfall", "campbell") if k in self), "response")
+            (k for k in SWEEP_SECTIONS if k in self), "response")
 
     @property
     def model(self):
@@ -103,8 +110,9 @@ class Result(dict):
 
     @property
     def sweep(self):
-        """The sweep section (bifurcation, waterfall or campbell) or None."""
-        for k in ("bifurcation", "waterfall", "campbell"):
+        """The sweep section (bifurcation, waterfall, campbell or
+        unbalance_response) or None."""
+        for k in SWEEP_SECTIONS:
             if isinstance(self.get(k), dict):
                 return self[k]
         return None
@@ -156,6 +164,35 @@ class Result(dict):
         return Spectrum(s["node"], model_mod.entry_label(s, self.model), s["f_rot_hz"],
                         array(s["order"]), array(s["freq_hz"]), array(s["amp_x"]),
                         array(s["amp_y"]), s.get("peaks_x") or [], s.get("peaks_y") or [])
+
+    def unbalance(self, node=None, line=None):
+        """Unbalance(node, label, line, ratio, speed [rad/s], x_amp [m],
+        x_phase [rad], y_amp, y_phase, major, minor [m], whirl_index) of an
+        output node (default the first) on an excitation line (its label,
+        e.g. "1x", or its index; default the first); a failed speed is NaN
+        (None without numpy)."""
+        u = self.get("unbalance_response")
+        if not isinstance(u, dict) or not u.get("lines"):
+            raise KeyError("the result has no unbalance_response")
+        lines = u["lines"]
+        if line is None:
+            ln = lines[0]
+        elif isinstance(line, int):
+            ln = lines[line]
+        else:
+            ln = next((x for x in lines if x.get("label") == line), None)
+            if ln is None:
+                raise KeyError("no line %r (have: %s)"
+                               % (line, ", ".join(x.get("label", "?") for x in lines)))
+        entries = ln.get("nodes") or []
+        e = entries[0] if node is None and entries else next(
+            (x for x in entries if x.get("node") == node), None)
+        if e is None:
+            raise KeyError("no unbalance response of node %r (have: %s)"
+                           % (node, ", ".join(x.get("node", "?") for x in entries)))
+        return Unbalance(e["node"], model_mod.entry_label(e, self.model), ln.get("label"),
+                         ln.get("ratio"), array(u.get("speeds") or []),
+                         *(array(e.get(k) or []) for k in UNBALANCE_COLUMNS))
 
     def tables(self):
         """The names of the tables this result has (as the CSV's)."""
@@ -282,6 +319,18 @@ class Result(dict):
                 for m, mode in enumerate(c.get("modes", []))
                 for i, s in enumerate(c.get("speeds", []))]
         return ["mode", "whirl", "speed [rad/s]", "freq [rad/s]", "zeta", "whirl_index"], rows
+
+    def _rows_unbalance_response(self):
+        u = self.get("unbalance_response")
+        if not isinstance(u, dict):
+            return None
+        speeds = u.get("speeds") or []
+        rows = [(ln.get("label"), ln.get("ratio"), e.get("node"), s) +
+                tuple(_at(e.get(k), i) for k in UNBALANCE_COLUMNS)
+                for ln in u.get("lines") or [] for e in ln.get("nodes") or []
+                for i, s in enumerate(speeds)]
+        return ["line", "ratio", "node", "speed [rad/s]", "x_amp [m]", "x_phase [rad]",
+                "y_amp [m]", "y_phase [rad]", "major [m]", "minor [m]", "whirl_index"], rows
 
     def _rows_failures(self):
         sec = next((self[k] for k in SWEEPS if isinstance(self.get(k), dict)), None)
