@@ -845,6 +845,16 @@ static json_t *num_or_null(builder *b, double v, const char *where)
     return isnan(v) ? json_null() : num(b, v, where);
 }
 
+/* An entry in failures for every failed point of the sweep. */
+static void append_failures(builder *b, json_t *failures, const rotor_sweep *sw)
+{
+    for (int i = 0; i < rotor_sweep_count(sw); i++) {
+        const rotor_point_result *r = rotor_sweep_result(sw, i);
+        if (r->status != ROTOR_OK)
+            append(b, failures, failure_entry(b, i, rotor_sweep_value(sw, i), &r->error));
+    }
+}
+
 static void crossing_list(builder *b, json_t *arr, const rotor_crossing *cr, int n)
 {
     for (int i = 0; arr && i < n; i++) {
@@ -933,11 +943,7 @@ static void campbell_section(builder *b, json_t *doc, const api_job *job, json_t
             append(b, lc, num(b, ln->critical[i], "campbell.lines"));
         set(b, lo, "critical_speeds", lc);
     }
-    for (int i = 0; i < rotor_sweep_count(sw); i++) {
-        const rotor_point_result *r = rotor_sweep_result(sw, i);
-        if (r->status != ROTOR_OK)
-            append(b, failures, failure_entry(b, i, rotor_sweep_value(sw, i), &r->error));
-    }
+    append_failures(b, failures, sw);
 done:
     rotor_campbell_free(&c);
 }
@@ -1025,11 +1031,7 @@ static void unbalance_section(builder *b, json_t *doc, const api_job *job, json_
             }
         }
     }
-    for (int i = 0; i < n; i++) {
-        const rotor_point_result *r = rotor_sweep_result(sw, i);
-        if (r->status != ROTOR_OK)
-            append(b, failures, failure_entry(b, i, rotor_sweep_value(sw, i), &r->error));
-    }
+    append_failures(b, failures, sw);
 }
 
 /* A regime map: rows of cells (one row per y value, nx cells along x) with
