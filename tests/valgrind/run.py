@@ -31,6 +31,9 @@ RESPONSE = {"analysis": "response", "speed": 2400, "attitude": "pitch", "G": 2,
             "rub": {"disk1": True, "disk2": True}, "solver": SOLVER}
 SWEEP = {"analysis": "bifurcation", "sweep": {"param": "speed", "values": [1200, 2400]},
          "solver": SOLVER}
+UNBALANCE = {"analysis": "unbalance_response", "preset": "twin-spool",
+             "sweep": {"param": "speed", "values": [0, 900]},
+             "output": {"nodes": ["disk1", "hp.node2"]}}
 DIVERGE = {"analysis": "response", "speed": 2400, "rub": {"disk1": True, "disk2": True},
            "model": {"disks": {"disk1": {"rub": {"mu": 0.3}}}},
            "solver": {"transient_revs": 50, "record_revs": 16, "steps_per_rev": 64}}
@@ -142,6 +145,7 @@ def main():
         return 0
     req, bad, sweep, div = write(RESPONSE), write({"analysis": "response", "G": -1}), \
         write(SWEEP), write(DIVERGE)
+    unb = write(UNBALANCE)
     try:
         cli("rotor preset paper", ["preset", "paper"], 0)
         cli("rotor validate (good)", ["validate", req], 0)
@@ -151,9 +155,11 @@ def main():
         cli("rotor run 2-point sweep on 2 threads", ["run", sweep, "--threads", "2", "-o",
                                                      os.devnull], 0)
         cli("rotor run diverging (exit 1)", ["run", div], 1)
+        cli("rotor run unbalance response, two spools", ["run", unb, "--threads", "2", "-o",
+                                                         os.devnull], 0)
         daemon_session()
     finally:
-        for f in (req, bad, sweep, div):
+        for f in (req, bad, sweep, div, unb):
             os.unlink(f)
     failed = results.count(False)
     print("%d passed, %d failed" % (len(results) - failed, failed))
