@@ -68,7 +68,7 @@ def test_the_paper_cases_are_accepted():
     for req in ({"analysis": "response", "attitude": "pitch", "G": 5,
                  "rub": {"disk1": True, "disk2": True}},
                 {"analysis": "bifurcation"}, {"analysis": "waterfall"},
-                {"analysis": "campbell"},
+                {"analysis": "campbell"}, {"analysis": "unbalance_response"},
                 {"analysis": "bifurcation", "sweep": {"param": "speed", "from": 500, "to": 3000,
                                                        "step": 1.3}}):
         s, h, doc = D.json("POST", "/v1/validate", req)
