@@ -213,6 +213,7 @@ typedef struct api_request {
     char *tags_json;                  /* owned: JSON array text, NULL when none */
     /* stability (docs/model.md s13) */
     int lyapunov;                     /* output.lyapunov: exponents wanted, 0 off */
+    double max_zeta;                  /* campbell: sweep.max_zeta (default 0.5) */
     int period_revs;                  /* solver.period_revs, 0: the forcing's */
     double cont_from, cont_to, cont_step;   /* continuation's range and first step */
     int cont_max_points;

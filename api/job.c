@@ -336,6 +336,7 @@ static rotor_status ensure_sweep(api_job *job)
             .dof = job->req.dof,
             .max_order = job->req.max_order,
             .max_modes = API_CAMPBELL_MODES,
+            .max_zeta = job->req.max_zeta,
             .lyapunov = job->req.lyapunov,
         };
         memset(&job->err, 0, sizeof job->err);

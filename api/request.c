@@ -33,7 +33,7 @@ static const char *const SOLVER_KEYS[] = {"steps_per_rev", "transient", "transie
 static const char *const OUTPUT_KEYS[] = {"nodes", "max_points", "spectrum_max_order",
                                           "lyapunov", NULL};
 static const char *const SWEEP_KEYS[] = {"param", "from", "to", "step", "values",
-                                         "continuation", "dof", NULL};
+                                         "continuation", "dof", "max_zeta", NULL};
 static const char *const MAP_SWEEP_KEYS[] = {"x", "y", "continuation", "dof", NULL};
 static const char *const AXIS_KEYS[] = {"param", "from", "to", "step", "values", NULL};
 /* a continuation's sweep: a range walked by arclength, no list of values */
@@ -906,6 +906,14 @@ static void parse_sweep(const json_t *doc, api_request *req, const json_t *model
     int map = req->analysis == ROTOR_ANALYSIS_REGIME_MAP;
     api_check_members(sj, "/sweep", map ? MAP_SWEEP_KEYS : SWEEP_KEYS, e);
     api_get_bool(sj, "continuation", "/sweep", 0, &req->continuation, e);
+    /* which Campbell roots count as modes (docs/api.md) */
+    static const api_range ZETA_RANGE = {0.0, 1.0, 1, 0};
+    req->max_zeta = ROTOR_CAMPBELL_MAX_ZETA;
+    if (json_object_get(sj, "max_zeta") && req->analysis != ROTOR_ANALYSIS_CAMPBELL)
+        api_errors_add(e, "/sweep/max_zeta", "only for analysis campbell");
+    else
+        api_get_real(sj, "max_zeta", "/sweep", 0, ROTOR_CAMPBELL_MAX_ZETA, ZETA_RANGE,
+                     &req->max_zeta, e);
     if (req->continuation && req->analysis == ROTOR_ANALYSIS_UNBALANCE)
         api_errors_add(e, "/sweep/continuation",
                        "not for unbalance_response (a steady state per speed, no time "
@@ -1119,6 +1127,10 @@ static json_t *build_normalised(const api_request *req, const api_sweep_form *fo
             }
             put(sw, "continuation", json_boolean(req->continuation), &bad);
             put(sw, "dof", json_string(req->dof_name), &bad);
+            /* the default is left out, so that Campbell requests keep the
+             * canonical text (and hash) they had before it existed */
+            if (req->max_zeta != ROTOR_CAMPBELL_MAX_ZETA)
+                api_set_real(sw, "max_zeta", req->max_zeta, &bad);
         }
     }
     if (bad) {

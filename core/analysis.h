@@ -115,14 +115,18 @@ typedef struct rotor_campbell_mode {
     double whirl;       /* sum Im(X conj(Y)) normalised to [-1, 1]; > 0 forward */
 } rotor_campbell_mode;
 
+/* The damping ratio above which a Campbell root is dropped by default
+ * (docs/model.md s10: the beta K term overdamps the high shaft modes). */
+#define ROTOR_CAMPBELL_MAX_ZETA 0.5
+
 /* Damped modes of the linearised spinning system at speed (state-space
  * eigenproblem, bearings at the static tangent; docs/model.md s10), ascending
- * in frequency, modes with zeta > 0.5 dropped.  Up to max_modes are written
- * to modes; *n_modes their count.  Eigenvectors (translational x, y part,
- * complex, interleaved re/im, length 2*dof each) go to vecs when not NULL,
- * for mode tracking across speeds. */
+ * in frequency, modes with zeta > max_zeta dropped.  Up to max_modes are
+ * written to modes; *n_modes their count.  Eigenvectors (translational x, y
+ * part, complex, interleaved re/im, length 2*dof each) go to vecs when not
+ * NULL, for mode tracking across speeds. */
 rotor_status rotor_campbell_point(const rotor_system *sys, double speed,
-                                  const rotor_maneuver *mv, int max_modes,
+                                  const rotor_maneuver *mv, int max_modes, double max_zeta,
                                   rotor_campbell_mode *modes, double *vecs, int *n_modes,
                                   rotor_error *err);
 
@@ -205,6 +209,8 @@ typedef struct rotor_sweep_config {
     int dof;                      /* global DOF index kept (Poincare / spectrum) */
     double max_order;             /* waterfall: orders kept, e.g. 10 */
     int max_modes;                /* campbell: modes per speed, e.g. 12 */
+    double max_zeta;              /* campbell: roots damped more are dropped (0:
+                                     ROTOR_CAMPBELL_MAX_ZETA) */
     int lyapunov;                 /* bifurcation: exponents per point (0: off) */
 } rotor_sweep_config;
 

@@ -26,7 +26,7 @@ static int translational(const rotor_system *sys, int i)
 }
 
 rotor_status rotor_campbell_point(const rotor_system *sys, double speed,
-                                  const rotor_maneuver *mv, int max_modes,
+                                  const rotor_maneuver *mv, int max_modes, double max_zeta,
                                   rotor_campbell_mode *modes, double *vecs, int *n_modes,
                                   rotor_error *err)
 {
@@ -72,8 +72,8 @@ rotor_status rotor_campbell_point(const rotor_system *sys, double speed,
             continue;
         double mag = hypot(wr[j], wi[j]);
         double zeta = -wr[j] / mag;
-        if (zeta > 0.5)
-            continue;   /* overdamped by beta K: not a vibration */
+        if (zeta > max_zeta)
+            continue;   /* by default: overdamped by beta K, not a vibration */
         double num = 0, den = 0;
         for (int i = 0; i + 1 < n; i++) {
             if (!translational(sys, i) || !translational(sys, i + 1))

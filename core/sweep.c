@@ -316,8 +316,10 @@ static rotor_status run_cell(rotor_sweep *sw, int i, const volatile int *cancel,
             if (!r->modes || !r->vecs)
                 st = rotor_fail(&perr, ROTOR_ENOMEM, "rotor_sweep_run_task", "out of memory");
             else
-                st = rotor_campbell_point(sys, p.run.speed, &p.run.maneuver, mm, r->modes, r->vecs,
-                                          &r->n_modes, &perr);
+                st = rotor_campbell_point(sys, p.run.speed, &p.run.maneuver, mm,
+                                          sw->cfg.max_zeta > 0 ? sw->cfg.max_zeta
+                                                               : ROTOR_CAMPBELL_MAX_ZETA,
+                                          r->modes, r->vecs, &r->n_modes, &perr);
         } else if (sw->cfg.analysis == ROTOR_ANALYSIS_UNBALANCE) {
             st = unbalance_point(sys, &p.run, r, &perr);
         } else {

@@ -31,6 +31,15 @@ ends. ROSS's nodes count from 0, rotord's from 1.
   reports the phase as a lag; rotord's x_phase is the phasor's argument
   (x = amp cos(w t + phase)), so the probe's phase is minus ROSS's.
 
+- Friswell, Penny, Garvey and Lees, Dynamics of Rotating Machines (2010),
+  examples 5.9.1 (isotropic bearings), 5.9.2 (anisotropic), 5.9.5
+  (damped bearings, 3e3 N s/m) and 5.9.9 (overhung disk), as ROSS's
+  test_examples.py gives their frequencies: 6 elements of a 1.5 m shaft,
+  at 0 and 4000 rev/min, to one unit of the printed last digit. 5.9.5's third pair is
+  damped at zeta = 0.66: it appears with sweep.max_zeta 0.9 (the default
+  0.5 drops it, docs/api.md); its natural frequency is |lambda| =
+  freq / sqrt(1 - zeta^2).
+
 Stdlib only."""
 import json
 import math
@@ -181,6 +190,65 @@ def test_rotor3_unbalance_response():
     print("measured: ROSS rotor3 unbalance response (probe amplitude, phase, major axis), "
           "largest difference %.1e" % err)
     check(err < 1e-7, err)
+
+
+def close_to_printed(got, printed):
+    """|got - printed| within one unit of printed's last digit (the values
+    are truncated or rounded: 5.9.1's 716.786 rad/s is printed 716.78)."""
+    text = "%r" % printed
+    decimals = len(text.split(".")[1]) if "." in text else 0
+    return abs(got - printed) <= 10 ** -decimals + 1e-9
+
+
+def test_friswell_examples():
+    w4000 = 4000 * math.pi / 30
+    two = {"d1": disk(0.28, 3), "d2": disk(0.35, 5)}
+    cases = [  # name, disks, (kxx, kyy), c, bearing nodes, max_zeta, Hz, at 0, at 4000
+        ("5.9.1", two, (1e6, 1e6), 0, (1, 7), None, False,
+         [86.66, 86.66, 274.31, 274.31, 716.78, 716.78],
+         [85.39, 87.80, 251.78, 294.71, 600.18, 827.08]),
+        ("5.9.2", {"d1": disk(0.28, 3), "d2": disk(0.35, 5)}, (1e6, 8e5), 0, (1, 7), None, False,
+         [82.65, 86.66, 254.52, 274.31, 679.49, 716.79],
+         [82.33, 86.86, 239.64, 287.25, 583.49, 806.89]),
+        ("5.9.5", two, (1e6, 1e6), 3e3, (1, 7), 0.9, True,
+         [13.89, 13.89, 46.54, 46.54, 103.22, 103.22],
+         [13.68, 14.07, 41.98, 50.65, 104.25, 105.66]),
+        ("5.9.9", {"d1": disk(0.35, 7)}, (10e6, 10e6), 0, (1, 5), None, False,
+         [90.14, 90.14, 630.73, 630.73, 830.43, 830.43],
+         [76.19, 103.91, 565.99, 634.23, 647.75, 1174.2]),
+    ]
+    wn_5_9_5 = [[13.91, 13.91, 48.18, 48.18, 137.06, 137.06],
+                [13.70, 14.09, 43.61, 52.18, 122.37, 149.81]]
+    for name, disks, k, c, nodes, max_zeta, hz, at0, at4000 in cases:
+        mdl = model(6, disks, k[0], k[1])
+        for b, node in zip(("b1", "b2"), nodes):
+            mdl["bearings"][b].update({"node": node, "cxx": c, "cyy": c})
+        sweep = {"param": "speed", "values": [0, w4000]}
+        if max_zeta:
+            sweep["max_zeta"] = max_zeta
+        r = run({"analysis": "campbell", "preset": "none", "model": mdl, "sweep": sweep})
+        for j, book in enumerate((at0, at4000)):
+            modes = sorted((m["freq"][j], m["zeta"][j]) for m in r["campbell"]["modes"]
+                           if m["freq"][j] is not None)[:6]
+            scale = 1 / (2 * math.pi) if hz else 1
+            got = [f * scale for f, _ in modes]
+            check(all(close_to_printed(g, b) for g, b in zip(got, book)) and len(got) == 6,
+                  (name, j, got, book))
+            if name == "5.9.5":
+                wn = [f * scale / math.sqrt(1 - z * z) for f, z in modes]
+                check(all(close_to_printed(g, b) for g, b in zip(wn, wn_5_9_5[j])),
+                      (name, "wn", j, wn, wn_5_9_5[j]))
+    # the default drops 5.9.5's third pair (zeta 0.66)
+    mdl = model(6, two, 1e6, 1e6)
+    for b in ("b1", "b2"):
+        mdl["bearings"][b].update({"cxx": 3e3, "cyy": 3e3})
+    r = run({"analysis": "campbell", "preset": "none", "model": mdl,
+             "sweep": {"param": "speed", "values": [0]}})
+    f = sorted(m["freq"][0] / (2 * math.pi) for m in r["campbell"]["modes"])
+    check(not any(abs(x - 103.22) < 1 for x in f), f)
+    print("measured: Friswell 5.9.1, 5.9.2, 5.9.5, 5.9.9 at 0 and 4000 rev/min: all 48 "
+          "frequencies and 5.9.5's 12 natural frequencies within one unit of the printed "
+          "last digit")
 
 
 def main():

@@ -223,7 +223,8 @@ static void test_campbell_at_rest_equals_modal(void **state)
     rotor_campbell_mode modes[16];
     int nm;
     rotor_error err;
-    assert_int_equal(rotor_campbell_point(s, 0, NULL, 16, modes, NULL, &nm, &err), ROTOR_OK);
+    assert_int_equal(rotor_campbell_point(s, 0, NULL, 16, ROTOR_CAMPBELL_MAX_ZETA,
+                                          modes, NULL, &nm, &err), ROTOR_OK);
     assert_true(nm >= 8 && nf >= 4);
     for (int i = 0; i < 4; i++) {
         /* each modal frequency is an x/y twin pair in the Campbell list */
@@ -290,7 +291,8 @@ static void test_gyroscopic_split_rigid_disk_limit(void **state)
     rotor_campbell_mode modes[8];
     int nm;
     rotor_error err;
-    assert_int_equal(rotor_campbell_point(s, W, NULL, 8, modes, NULL, &nm, &err), ROTOR_OK);
+    assert_int_equal(rotor_campbell_point(s, W, NULL, 8, ROTOR_CAMPBELL_MAX_ZETA,
+                                          modes, NULL, &nm, &err), ROTOR_OK);
     /* modes: translation pair (no gyroscopic effect), then the conical
      * backward and forward modes */
     assert_true(nm >= 4);
@@ -346,7 +348,8 @@ static void test_cross_coupled_bearing_whirl_and_threshold(void **state)
         rotor_campbell_mode modes[8];
         int nm;
         rotor_error err;
-        assert_int_equal(rotor_campbell_point(s, 0, NULL, 8, modes, NULL, &nm, &err), ROTOR_OK);
+        assert_int_equal(rotor_campbell_point(s, 0, NULL, 8, ROTOR_CAMPBELL_MAX_ZETA,
+                                              modes, NULL, &nm, &err), ROTOR_OK);
         /* the analytic roots of the forward factor */
         double complex b2 = 2 * (c - I * d), c0 = 2 * (k - I * q);
         double complex disc = csqrt(b2 * b2 - 4 * M * c0);

@@ -359,6 +359,10 @@ static void test_defaults_filled_per_analysis(void **state)
     n = normalised("{\"analysis\":\"campbell\"}");
     assert_near(num_at(n, "sweep/from"), 0, 0);
     assert_near(num_at(n, "sweep/step"), 50, 0);
+    assert_null(at(n, "sweep/max_zeta"));   /* the default 0.5: left out, hash unchanged */
+    json_decref(n);
+    n = normalised("{\"analysis\":\"campbell\",\"sweep\":{\"max_zeta\":0.9}}");
+    assert_near(num_at(n, "sweep/max_zeta"), 0.9, 0);
     json_decref(n);
 
     n = normalised("{\"analysis\":\"unbalance_response\"}");
@@ -573,6 +577,9 @@ static const bad_case BAD[] = {
     {B("\"sweep\":{\"param\":\"G\"}"), "/sweep", "from, to and step, or values, required"},
     {"{\"analysis\":\"campbell\",\"sweep\":{\"param\":\"G\",\"values\":[1]}}", "/sweep/param",
      "must be speed for campbell"},
+    {B("\"sweep\":{\"max_zeta\":0.9}"), "/sweep/max_zeta", "only for analysis campbell"},
+    {"{\"analysis\":\"campbell\",\"sweep\":{\"max_zeta\":1.5}}", "/sweep/max_zeta",
+     "must be a number in (0, 1]"},
     {"{\"analysis\":\"unbalance_response\",\"sweep\":{\"param\":\"G\",\"values\":[1]}}",
      "/sweep/param", "must be speed for unbalance_response"},
     {"{\"analysis\":\"unbalance_response\",\"sweep\":{\"continuation\":true}}",

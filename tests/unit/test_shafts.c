@@ -255,7 +255,8 @@ static void conical(double ratio, double *wb, double *wf, double *whirl_lo, doub
     rotor_campbell_mode modes[8];
     int nm;
     rotor_error err;
-    assert_int_equal(rotor_campbell_point(s, 500, NULL, 8, modes, NULL, &nm, &err), ROTOR_OK);
+    assert_int_equal(rotor_campbell_point(s, 500, NULL, 8, ROTOR_CAMPBELL_MAX_ZETA,
+                                          modes, NULL, &nm, &err), ROTOR_OK);
     assert_true(nm >= 4);
     *wb = modes[2].freq;
     *wf = modes[3].freq;

@@ -588,8 +588,10 @@ static void test_sfd_linearised_at_rest(void **state)
     rotor_campbell_mode ma[8], mb[8];
     int na = 0, nb = 0;
     rotor_error err;
-    assert_int_equal(rotor_campbell_point(s, 100, NULL, 8, ma, NULL, &na, &err), ROTOR_OK);
-    assert_int_equal(rotor_campbell_point(sb, 100, NULL, 8, mb, NULL, &nb, &err), ROTOR_OK);
+    assert_int_equal(rotor_campbell_point(s, 100, NULL, 8, ROTOR_CAMPBELL_MAX_ZETA,
+                                          ma, NULL, &na, &err), ROTOR_OK);
+    assert_int_equal(rotor_campbell_point(sb, 100, NULL, 8, ROTOR_CAMPBELL_MAX_ZETA,
+                                          mb, NULL, &nb, &err), ROTOR_OK);
     print_message("measured: Campbell at 100 rad/s, first mode: zeta %.4f on SFDs, %.4f on "
                   "bare rings (%.1f vs %.1f rad/s)\n",
                   ma[0].zeta, mb[0].zeta, ma[0].freq, mb[0].freq);
