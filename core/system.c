@@ -318,7 +318,8 @@ static double residual_floor(const rotor_system *s, const double *x)
 /* docs/model.md s6: start from soft linear springs (1e7 N/m) in place of the
  * ball bearings, which puts balls in contact, then Newton with
  * backtracking to a residual below 1e-9 of the weight, or below the
- * residual's rounding floor where that is larger (residual_floor). */
+ * residual's rounding floor at the start where that is larger
+ * (residual_floor; at most 1e-6 of the weight). */
 static rotor_status static_equilibrium(rotor_system *s, rotor_error *err)
 {
     int n = s->n;
@@ -347,12 +348,17 @@ static rotor_status static_equilibrium(rotor_system *s, rotor_error *err)
                         "the rotor is not supported: the stiffness matrix is singular");
         goto done;
     }
-    double tol0 = 1e-9 * fmax(s->weight, 1e-3), tol = tol0;
+    /* the floor at the starting state, whose scale is the equilibrium's
+     * for a supported rotor (a floor taken along the way would grow with
+     * a Newton that runs away, and accept it), and never above 1e-6 of the
+     * weight */
     double *x = s->x_static;
+    double wt = fmax(s->weight, 1e-3);
+    double tol = fmax(1e-9 * wt, fmin(residual_floor(s, x), 1e-6 * wt));
     static_residual(s, sc, x, res, NULL);
     double rn = max_abs(res, n);
     int it = 0;
-    while (rn > (tol = fmax(tol0, residual_floor(s, x)))) {
+    while (rn > tol) {
         if (++it > 100) {
             st = rotor_fail(err, ROTOR_ENOCONV, "static_equilibrium",
                             "Newton stopped after 100 iterations at residual %.3g N (tolerance %.3g N)",
