@@ -179,6 +179,28 @@ def test_cli_commands():
     check(rc == 1 and "401" in err, (rc, err))
 
 
+def test_map_failures_are_named():
+    """A regime map's failed cell is a failure of the result (it once was
+    not: Result.failures read line sweeps only), counted among the map's
+    cells (in the batch summary too) and named by both its parameter
+    values (the plot command's report)."""
+    req = {"analysis": "regime_map", "attitude": "pitch", "G": 2,
+           "rub": {"disk1": True, "disk2": True},
+           "sweep": {"x": {"param": "speed", "values": [2400]},
+                     "y": {"param": "rub.mu", "values": [0.02, 0.3]}},
+           "solver": {"transient_revs": 50, "record_revs": 16, "steps_per_rev": 64}}
+    job = client().submit(req)
+    r = client().wait(job["id"], timeout=60)
+    check(r["status"] == "successful", r)
+    res = client().result(job["id"])
+    check(res.point_count == 2 and [f["y"] for f in res.failures] == [0.3], res.failures)
+    text = rotorclient.result.failure_text(res.failures[0], *res.map_params)
+    check(text.startswith("speed = 2400 rad/s, rub.mu = 0.3: diverged"), text)
+    # the batch summary counts the map's cells
+    row = batch.summarise(res)
+    check(row.get("failed_points") == "1 of 2", row)
+
+
 def test_grid_expansion():
     # rub=on,off asks the daemon for the model's disks (ModelInfo): here the
     # paper preset's
@@ -340,7 +362,8 @@ def main():
     D = Daemon(ROTORD, token=TOKEN, args=["--workers", "2"]).start()
     try:
         return run([test_submit_wait_result, test_problem_exceptions, test_queue_full,
-                    test_events_validate_preset, test_cli_commands, test_grid_expansion,
+                    test_events_validate_preset, test_cli_commands,
+                    test_map_failures_are_named, test_grid_expansion,
                     test_batch_jsonl_rerun_and_progress,
                     test_batch_survives_restart, test_plot])
     finally:

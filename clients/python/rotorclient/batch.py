@@ -264,6 +264,11 @@ def summarise(result):
     if isinstance(sweep, dict):
         n = len(sweep.get("values") or sweep.get("speeds") or [])
         row["failed_points"] = "%d of %d" % (len(sweep.get("failures") or []), n)
+    rmap = result.get("regime_map")
+    if isinstance(rmap, dict):   # its cells
+        n = (len((rmap.get("x") or {}).get("values") or []) *
+             len((rmap.get("y") or {}).get("values") or []))
+        row["failed_points"] = "%d of %d" % (len(rmap.get("failures") or []), n)
     camp = result.get("campbell")
     if camp:
         row["critical_speeds [rad/s]"] = " ".join("%.1f" % s

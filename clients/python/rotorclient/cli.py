@@ -185,12 +185,12 @@ def cmd_plot(c, a):
             print(p)
         r = Result(result)
         if r.failures:
-            print("%s: %d of %d sweep points failed:" % (
-                source, len(r.failures), len((r.sweep or {}).get("values") or
-                                             (r.sweep or {}).get("speeds") or [])),
-                file=sys.stderr)
+            mp = r.map_params
+            print("%s: %d of %d %s failed:" % (source, len(r.failures), r.point_count,
+                                              "map cells" if mp else "sweep points"),
+                  file=sys.stderr)
             for f in r.failures:
-                print("  " + failure_text(f, r.param), file=sys.stderr)
+                print("  " + failure_text(f, *(mp or (r.param,))), file=sys.stderr)
     return 0
 
 

@@ -128,9 +128,31 @@ class Result(dict):
     @property
     def failures(self):
         """Failed sweep points: [{index, value, problem}] (problem: detail,
-        cause, t, speed, whirl)."""
+        cause, t, speed, whirl); a regime map's failed cells also have y
+        (value is their x)."""
         s = self.sweep
+        if s is None and isinstance(self.get("regime_map"), dict):
+            s = self["regime_map"]
         return list(s.get("failures") or []) if s else []
+
+    @property
+    def point_count(self):
+        """The sweep's points, or a regime map's cells (0 for a response)."""
+        m = self.get("regime_map")
+        if self.sweep is None and isinstance(m, dict):
+            return (len((m.get("x") or {}).get("values") or []) *
+                    len((m.get("y") or {}).get("values") or []))
+        s = self.sweep or {}
+        return len(s.get("values") or s.get("speeds") or [])
+
+    @property
+    def map_params(self):
+        """A regime map's (x, y) parameter names, or None."""
+        m = self.get("regime_map")
+        if not isinstance(m, dict):
+            return None
+        return ((m.get("x") or {}).get("param") or "speed",
+                (m.get("y") or {}).get("param") or "G")
 
     def nodes(self):
         return [o["node"] for o in self.get("orbit") or []]
@@ -467,13 +489,16 @@ def load(path):
     return Result(doc)
 
 
-def failure_text(failure, param="speed"):
+def failure_text(failure, param="speed", param_y=None):
     """One line for a failed sweep point: its parameter value and its reason
     (cause, time, whirl), e.g. ``speed = 1500 rad/s: diverged at t = 0.0121
-    s, whirl forward``."""
+    s, whirl forward``; a regime map's cell also names its y value."""
     p = failure.get("problem") or {}
     unit = param_unit(param)
     head = "%s = %g%s" % (param, failure.get("value", float("nan")), " " + unit if unit else "")
+    if param_y and "y" in failure:
+        unit_y = param_unit(param_y)
+        head += ", %s = %g%s" % (param_y, failure["y"], " " + unit_y if unit_y else "")
     cause = p.get("cause") or p.get("title") or "failed"
     parts = [cause]
     if p.get("t"):
