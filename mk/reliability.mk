@@ -58,7 +58,8 @@ fuzz: fuzz-build
 	  echo "== $$f: $(FUZZ_SECONDS) s"; \
 	  ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1 \
 	  OPENBLAS_NUM_THREADS=1 \
-	  $(FUZZ_BUILD)/fuzz/$$f -max_total_time=$(FUZZ_SECONDS) -timeout=20 -rss_limit_mb=2048 \
+	  $(FUZZ_BUILD)/fuzz/$$f -max_total_time=$(FUZZ_SECONDS) -timeout=20 -report_slow_units=20 \
+	    -rss_limit_mb=2048 \
 	    -dict=tests/fuzz/json.dict -print_final_stats=1 \
 	    -artifact_prefix=$(FUZZ_BUILD)/crash/$$f/ \
 	    $(FUZZ_BUILD)/corpus/$$f tests/fuzz/corpus/$$f 2>&1 | tee $(FUZZ_BUILD)/$$f.log | \

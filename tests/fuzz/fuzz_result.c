@@ -72,18 +72,23 @@ static void check_finite(json_t *v, const char *text)
 
 static json_t *build_request(bytes *b)
 {
-    static const char *analyses[] = {"response", "bifurcation",  "waterfall",
-                                     "campbell", "periodic",     "continuation",
-                                     "unbalance_response"};
+    static const char *analyses[] = {"response", "bifurcation", "waterfall",
+                                     "campbell", "periodic",    "continuation"};
     static const char *attitudes[] = {"none", "pitch", "roll", "yaw", "custom"};
-    const char *analysis = analyses[next(b) % 7];
+    const char *analysis = analyses[next(b) % 6];
+    double speed = num(b, 50, 4000);
+    const char *att = attitudes[next(b) % 5];
+    double G = num(b, 0, 10);
+    unsigned flags = next(b);
+    /* the linear unbalance response: a campbell input with flag bit 6 (the
+     * byte stream, and so what the seeds meant before it, is unchanged) */
+    if (strcmp(analysis, "campbell") == 0 && (flags >> 6) & 1)
+        analysis = "unbalance_response";
     json_t *r = json_object();
     json_object_set_new(r, "analysis", json_string(analysis));
-    json_object_set_new(r, "speed", json_real(num(b, 50, 4000)));
-    const char *att = attitudes[next(b) % 5];
+    json_object_set_new(r, "speed", json_real(speed));
     json_object_set_new(r, "attitude", json_string(att));
-    json_object_set_new(r, "G", json_real(num(b, 0, 10)));
-    unsigned flags = next(b);
+    json_object_set_new(r, "G", json_real(G));
     json_object_set_new(r, "rub", json_pack("{s:b, s:b}", "disk1", flags & 1, "disk2",
                                             (flags >> 1) & 1));
     json_t *man = json_pack("{s:f, s:i}", "v", num(b, 50, 400), "sense",
