@@ -18,6 +18,8 @@
  *   Campbell speed     1e-3 s + 7e-9 s x DOF^3     (the (2n)^3 eigenproblem)
  *   unbalance speed    1e-3 s + 5e-10 s x DOF^3 per excitation line (zgesv;
  *                      measured 2.2e-10 at 1028 DOF)
+ *   Campbell crossings as many Campbell speeds as fit in the uncancellable
+ *                      cap (at most 512), expected 8 per branch and line
  *   result             24 bytes per number written
  *
  * The stability analyses (docs/stability.md) carry tangent columns through
@@ -34,6 +36,7 @@
  * measured 0.7..2 us a step against 4.9 estimated), so the estimate errs
  * towards refusing.
  */
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -47,6 +50,8 @@
 #define CAMPBELL_S_BASE 1e-3
 #define CAMPBELL_S_PER_DOF3 7e-9
 #define UNBALANCE_S_PER_DOF3 5e-10      /* a complex LU per speed and line */
+#define CAMPBELL_REFINE_MAX 512         /* eigenproblems for refining crossings */
+#define CAMPBELL_REFINE_PER_LINE (8.0 * API_CAMPBELL_MODES)   /* a root find per branch */
 #define TANGENT_S_PER_DOF2 1e-9         /* a tangent column through one step */
 #define CONT_PERIODS_PER_POINT 8.0
 #define BYTES_PER_NUMBER 24.0
@@ -73,6 +78,20 @@ static void model_size(const rotor_model *m, double *dof, double *channels)
 }
 
 static double min2(double a, double b) { return a < b ? a : b; }
+
+static double campbell_speed_s(double dof)
+{
+    return CAMPBELL_S_BASE + CAMPBELL_S_PER_DOF3 * dof * dof * dof;
+}
+
+/* The crossings' root finds run after the sweep, in one piece that cannot
+ * be cancelled: they get the eigenproblems that fit in its cap. */
+int api_campbell_refine_evals(const api_request *req)
+{
+    double dof, ch;
+    model_size(&req->base.model, &dof, &ch);
+    return (int)min2(floor(API_MAX_UNCANCELLABLE_S / campbell_speed_s(dof)), CAMPBELL_REFINE_MAX);
+}
 
 void api_budget_estimate(const api_request *req, api_budget *out)
 {
@@ -149,10 +168,16 @@ void api_budget_estimate(const api_request *req, api_budget *out)
         held_samples = 2 * samples;   /* a point's record, two points at a time */
         break;
     case ROTOR_ANALYSIS_CAMPBELL: {
-        double per_speed = CAMPBELL_S_BASE + CAMPBELL_S_PER_DOF3 * dof * dof * dof;
-        out->cpu_s = build_s + points * per_speed;
+        double per_speed = campbell_speed_s(dof);
+        /* the 1x line and one per spool at most */
+        double lines = 1 + (req->base.model.n_shafts > 1 ? req->base.model.n_shafts : 0);
+        double refine = api_campbell_refine_evals(req);
+        out->cpu_s = build_s + (points + min2(refine, lines * CAMPBELL_REFINE_PER_LINE)) *
+                                   per_speed;
         if (per_speed > out->uncancellable_s)
             out->uncancellable_s = per_speed;
+        if (refine * per_speed > out->uncancellable_s)
+            out->uncancellable_s = refine * per_speed;
         numbers = points * (4.0 * API_CAMPBELL_MODES + 1);
         break;
     }

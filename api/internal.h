@@ -241,6 +241,9 @@ typedef struct api_budget {
 void api_budget_estimate(const api_request *req, api_budget *out);
 /* Adds a 400 error naming the members to shrink for each cap exceeded. */
 void api_budget_check(const api_request *req, api_errors *e);
+/* Eigenproblems a Campbell request's crossings may be refined with (core's
+ * rotor_sweep_config.refine_evals): as many as fit in the uncancellable cap. */
+int api_campbell_refine_evals(const api_request *req);
 
 /* ---- hash (hash.c) ------------------------------------------------------ */
 

@@ -866,6 +866,7 @@ static void crossing_list(builder *b, json_t *arr, const rotor_crossing *cr, int
         set(b, x, "mode", json_integer(cr[i].branch));
         set(b, x, "whirl_index", num(b, cr[i].whirl, "campbell.crossings"));
         set(b, x, "whirl", json_string(cr[i].forward ? "forward" : "backward"));
+        set(b, x, "refined", json_boolean(cr[i].refined));
     }
 }
 

@@ -212,6 +212,9 @@ typedef struct rotor_sweep_config {
     double max_zeta;              /* campbell: roots damped more are dropped (0:
                                      ROTOR_CAMPBELL_MAX_ZETA) */
     int lyapunov;                 /* bifurcation: exponents per point (0: off) */
+    int refine_evals;             /* campbell: eigenproblems the crossings may be
+                                     refined with, in all (0: crossings are
+                                     interpolated linearly between speeds) */
 } rotor_sweep_config;
 
 typedef struct rotor_sweep rotor_sweep;
@@ -255,8 +258,10 @@ const rotor_system *rotor_sweep_system(const rotor_sweep *sw);
 typedef struct rotor_crossing {
     double speed;       /* where the branch frequency equals the speed [rad/s] */
     int branch;
-    double whirl;       /* whirl indicator interpolated at the crossing */
+    double whirl;       /* whirl indicator at the crossing */
     int forward;        /* the branch's label */
+    int refined;        /* 1: speed found by a root find on the eigenvalue
+                           (rotor_campbell_track); 0: interpolated linearly */
 } rotor_crossing;
 
 typedef struct rotor_campbell {

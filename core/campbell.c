@@ -153,10 +153,110 @@ static int crossing_cmp(const void *a, const void *b)
     return x < y ? -1 : x > y ? 1 : 0;
 }
 
+/* Refining a crossing (docs/model.md s10): the branch's frequency f(speed)
+ * is smooth between two sweep speeds, so g = f - ratio x speed is driven to
+ * zero by regula falsi (the Illinois variant: superlinear, never leaves the
+ * bracket), each evaluation one eigenproblem at the trial speed.  The
+ * branch's root there is the mode most like the eigenvector at the nearer
+ * bracket end (the tracking's MAC score); a trial whose best match is
+ * unclear (MAC < 0.5) or whose frequency leaves the bracket's range keeps
+ * the best evaluation so far, or the linear interpolation. */
+#define REFINE_MAX_EVALS 8
+#define REFINE_MIN_MAC 0.5
+
+typedef struct refiner {
+    const rotor_sweep *sw;
+    const rotor_campbell *c;
+    const int *pick;              /* branch x speed: the sweep result's mode index */
+    int n;                        /* DOF */
+    int left;                     /* eigenproblems left for refining */
+    rotor_campbell_mode *modes;   /* work: one evaluation's roots */
+    double *vecs;                 /* work: their vectors */
+    double *ref;                  /* work: the two bracket ends' vectors */
+} refiner;
+
+static const double *branch_vector(const refiner *rf, int b, int s)
+{
+    int k = rf->pick[(size_t)b * rf->c->n_speeds + s];
+    return rotor_sweep_result(rf->sw, s)->vecs + (size_t)k * 2 * rf->n;
+}
+
+/* Branch b's crossing of freq = ratio x speed between sweep speeds s and
+ * s + 1 by regula falsi; 1 with *speed and *whirl when refined. */
+static int refine_crossing(refiner *rf, int b, int s, double ratio, double *speed, double *whirl)
+{
+    const rotor_campbell *c = rf->c;
+    int ns = c->n_speeds;
+    size_t len = 2 * (size_t)rf->n;
+    double a = c->speeds[s], z = c->speeds[s + 1];
+    double fa = c->freq[(size_t)b * ns + s], fz = c->freq[(size_t)b * ns + s + 1];
+    double ga = fa - ratio * a, gz = fz - ratio * z;
+    double *ref_a = rf->ref, *ref_z = rf->ref + len;
+    memcpy(ref_a, branch_vector(rf, b, s), sizeof(double) * len);
+    memcpy(ref_z, branch_vector(rf, b, s + 1), sizeof(double) * len);
+    double best = INFINITY, span = fabs(fz - fa);
+    int side = 0;
+    for (int it = 0; it < REFINE_MAX_EVALS && rf->left > 0; it++) {
+        double x = a - ga * (z - a) / (gz - ga);
+        if (!(x > a && x < z))
+            break;   /* the bracket has closed to rounding */
+        double fpred = fa + (x - a) * (fz - fa) / (z - a);
+        int nm = 0;
+        rotor_error e;
+        rf->left--;
+        if (sweep_campbell_at(rf->sw, x, rf->modes, rf->vecs, &nm, &e) != ROTOR_OK)
+            break;
+        const double *ref = x - a <= z - x ? ref_a : ref_z;
+        int k = -1;
+        double score = -INFINITY, kmac = 0;
+        for (int j = 0; j < nm; j++) {
+            double m = mac(ref, rf->vecs + (size_t)j * len, rf->n);
+            double v = m - 1e-3 * fabs(rf->modes[j].freq - fpred) / fmax(fpred, 1);
+            if (v > score) {
+                score = v;
+                k = j;
+                kmac = m;
+            }
+        }
+        if (k < 0 || kmac < REFINE_MIN_MAC ||
+            fabs(rf->modes[k].freq - fpred) > span + 1e-9 * fabs(fpred))
+            break;
+        double f = rf->modes[k].freq, g = f - ratio * x;
+        if (fabs(g) < best) {
+            best = fabs(g);
+            *speed = x;
+            *whirl = rf->modes[k].whirl;
+        }
+        if (g == 0 || fabs(g) <= 1e-13 * fabs(f))
+            break;
+        if ((g > 0) == (ga > 0)) {
+            a = x;
+            fa = f;
+            ga = g;
+            memcpy(ref_a, rf->vecs + (size_t)k * len, sizeof(double) * len);
+            if (side < 0)
+                gz *= 0.5;   /* Illinois: the end kept twice counts half */
+            side = -1;
+        } else {
+            z = x;
+            fz = f;
+            gz = g;
+            memcpy(ref_z, rf->vecs + (size_t)k * len, sizeof(double) * len);
+            if (side > 0)
+                ga *= 0.5;
+            side = 1;
+        }
+        span = fabs(fz - fa);
+    }
+    return best < INFINITY;
+}
+
 /* Where a tracked branch's frequency equals ratio x speed (the line of an
- * excitation at that order), interpolated linearly between speeds.
- * Allocates *out (sorted by speed).  0 or -1 on OOM. */
-static int find_crossings(const rotor_campbell *c, double ratio, rotor_crossing **out, int *n)
+ * excitation at that order): interpolated linearly between speeds, then
+ * refined while rf (may be NULL) has evaluations left.  Allocates *out
+ * (sorted by speed).  0 or -1 on OOM. */
+static int find_crossings(const rotor_campbell *c, refiner *rf, double ratio,
+                          rotor_crossing **out, int *n)
 {
     int nb = c->n_branches, ns = c->n_speeds;
     int cap = nb * (ns > 1 ? ns - 1 : 1) + 1;
@@ -181,11 +281,15 @@ static int find_crossings(const rotor_campbell *c, double ratio, rotor_crossing 
             x->branch = b;
             x->whirl = w0 + u * (w1 - w0);
             x->forward = c->forward[b];
+            x->refined = rf && refine_crossing(rf, b, s, ratio, &x->speed, &x->whirl);
         }
     }
     qsort(*out, (size_t)*n, sizeof **out, crossing_cmp);
     return 0;
 }
+
+static rotor_status campbell_lines(const rotor_sweep *sw, rotor_campbell *out, refiner *rf,
+                                   rotor_error *err);
 
 rotor_status rotor_campbell_track(const rotor_sweep *sw, rotor_campbell *out, rotor_error *err)
 {
@@ -210,16 +314,20 @@ rotor_status rotor_campbell_track(const rotor_sweep *sw, rotor_campbell *out, ro
     double *last = malloc(sizeof(double) * 2 * (size_t)n * (size_t)(nb > 0 ? nb : 1));
     int *taken = malloc(sizeof(int) * (size_t)(n * 2 + 1));
     int *done = malloc(sizeof(int) * (size_t)(nb + 1));
+    int *pick = malloc(sizeof(int) * cells);
     if (!out->speeds || !out->freq || !out->zeta || !out->whirl || !out->forward || !last ||
-        !taken || !done) {
+        !taken || !done || !pick) {
         free(last);
         free(taken);
         free(done);
+        free(pick);
         rotor_campbell_free(out);
         return rotor_fail(err, ROTOR_ENOMEM, "rotor_campbell_track", "out of memory");
     }
-    for (size_t i = 0; i < cells; i++)
+    for (size_t i = 0; i < cells; i++) {
         out->freq[i] = out->zeta[i] = out->whirl[i] = NAN;
+        pick[i] = -1;
+    }
     for (int s = 0; s < ns; s++)
         out->speeds[s] = rotor_sweep_value(sw, s);
     if (nb > 0) {
@@ -264,6 +372,7 @@ rotor_status rotor_campbell_track(const rotor_sweep *sw, rotor_campbell *out, ro
             done[bb] = 1;
             taken[bm] = 1;
             size_t c = (size_t)bb * ns + s;
+            pick[c] = bm;
             out->freq[c] = r->modes[bm].freq;
             out->zeta[c] = r->modes[bm].zeta;
             out->whirl[c] = r->modes[bm].whirl;
@@ -283,8 +392,39 @@ rotor_status rotor_campbell_track(const rotor_sweep *sw, rotor_campbell *out, ro
         }
         out->forward[b] = sum > 0;
     }
+    /* crossings are refined while the sweep's budget of eigenproblems lasts */
+    const rotor_sweep_config *cfg = sweep_config(sw);
+    int mm = cfg->max_modes > 0 ? cfg->max_modes : 1;
+    refiner rf = {.sw = sw, .c = out, .pick = pick, .n = n, .left = cfg->refine_evals};
+    if (rf.left > 0 && nb > 0) {
+        rf.modes = malloc(sizeof *rf.modes * (size_t)mm);
+        rf.vecs = malloc(sizeof(double) * (size_t)mm * 2 * (size_t)n);
+        rf.ref = malloc(sizeof(double) * 4 * (size_t)n);
+    }
+    int use_rf = rf.modes && rf.vecs && rf.ref;
+    if (rf.left > 0 && nb > 0 && !use_rf) {
+        free(rf.modes);
+        free(rf.vecs);
+        free(rf.ref);
+        free(pick);
+        rotor_campbell_free(out);
+        return rotor_fail(err, ROTOR_ENOMEM, "rotor_campbell_track", "out of memory");
+    }
+    rotor_status st = campbell_lines(sw, out, use_rf ? &rf : NULL, err);
+    free(rf.modes);
+    free(rf.vecs);
+    free(rf.ref);
+    free(pick);
+    return st;
+}
+
+/* The crossings and critical speeds of the 1x line and of each spool's line
+ * (refined with rf, or linear when NULL).  Frees out on failure. */
+static rotor_status campbell_lines(const rotor_sweep *sw, rotor_campbell *out, refiner *rf,
+                                   rotor_error *err)
+{
     /* the 1x line: its critical speeds are the forward crossings */
-    if (find_crossings(out, 1.0, &out->crossings, &out->n_crossings) != 0) {
+    if (find_crossings(out, rf, 1.0, &out->crossings, &out->n_crossings) != 0) {
         rotor_campbell_free(out);
         return rotor_fail(err, ROTOR_ENOMEM, "rotor_campbell_track", "out of memory");
     }
@@ -317,7 +457,15 @@ rotor_status rotor_campbell_track(const rotor_sweep *sw, rotor_campbell *out, ro
     }
     for (int l = 0; l < out->n_lines; l++) {
         struct rotor_campbell_line *ln = &out->lines[l];
-        if (find_crossings(out, fabs(ln->ratio), &ln->crossings, &ln->n_crossings) != 0 ||
+        int same = fabs(ln->ratio) == 1.0;   /* the 1x line's crossings, refined once */
+        if (same && (ln->crossings = malloc(sizeof *ln->crossings *
+                                            (size_t)(out->n_crossings + 1)))) {
+            memcpy(ln->crossings, out->crossings, sizeof *ln->crossings * (size_t)out->n_crossings);
+            ln->n_crossings = out->n_crossings;
+        }
+        if ((same ? !ln->crossings
+                  : find_crossings(out, rf, fabs(ln->ratio), &ln->crossings,
+                                   &ln->n_crossings) != 0) ||
             !(ln->critical = malloc(sizeof(double) * (size_t)(ln->n_crossings + 1)))) {
             rotor_campbell_free(out);
             return rotor_fail(err, ROTOR_ENOMEM, "rotor_campbell_track", "out of memory");

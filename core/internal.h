@@ -220,6 +220,16 @@ double system_disk_ratio(const rotor_system *sys, int d);
 rotor_status unbalance_point(const rotor_system *sys, const rotor_run *run,
                              rotor_point_result *r, rotor_error *err);
 
+/* ---- Campbell sweeps (core/sweep.c) ---------------------------------------- */
+
+/* The roots of a Campbell sweep's linearised system at one more speed (not
+ * one of its values), with the sweep's maneuver, mode count and damping
+ * bound: what rotor_campbell_track refines a crossing with. */
+rotor_status sweep_campbell_at(const rotor_sweep *sw, double speed, rotor_campbell_mode *modes,
+                               double *vecs, int *n_modes, rotor_error *err);
+/* The sweep's configuration. */
+const rotor_sweep_config *sweep_config(const rotor_sweep *sw);
+
 /* ---- forcing (core/forcing.c) ---------------------------------------------- */
 
 /* p/q with q <= qmax approximating x to rel relative (|x - p/q| <= rel |x|,

@@ -291,6 +291,28 @@ done:
     return st;
 }
 
+static double campbell_max_zeta(const rotor_sweep *sw)
+{
+    return sw->cfg.max_zeta > 0 ? sw->cfg.max_zeta : ROTOR_CAMPBELL_MAX_ZETA;
+}
+
+const rotor_sweep_config *sweep_config(const rotor_sweep *sw) { return &sw->cfg; }
+
+rotor_status sweep_campbell_at(const rotor_sweep *sw, double speed, rotor_campbell_mode *modes,
+                               double *vecs, int *n_modes, rotor_error *err)
+{
+    *n_modes = 0;
+    rotor_point p = sw->base;
+    rotor_status st = sw->apply(sw->ctx, speed, &p, err);
+    if (st != ROTOR_OK)
+        return st;
+    if (memcmp(&p.model, &sw->base.model, sizeof p.model) != 0)
+        return rotor_fail(err, ROTOR_EINVAL, "sweep_campbell_at",
+                          "a Campbell sweep's parameter changes the model");
+    return rotor_campbell_point(sw->base_sys, p.run.speed, &p.run.maneuver, sw->cfg.max_modes,
+                                campbell_max_zeta(sw), modes, vecs, n_modes, err);
+}
+
 static rotor_status run_cell(rotor_sweep *sw, int i, const volatile int *cancel, rotor_error *err)
 {
     rotor_point_result *r = &sw->res[i];
@@ -317,9 +339,8 @@ static rotor_status run_cell(rotor_sweep *sw, int i, const volatile int *cancel,
                 st = rotor_fail(&perr, ROTOR_ENOMEM, "rotor_sweep_run_task", "out of memory");
             else
                 st = rotor_campbell_point(sys, p.run.speed, &p.run.maneuver, mm,
-                                          sw->cfg.max_zeta > 0 ? sw->cfg.max_zeta
-                                                               : ROTOR_CAMPBELL_MAX_ZETA,
-                                          r->modes, r->vecs, &r->n_modes, &perr);
+                                          campbell_max_zeta(sw), r->modes, r->vecs,
+                                          &r->n_modes, &perr);
         } else if (sw->cfg.analysis == ROTOR_ANALYSIS_UNBALANCE) {
             st = unbalance_point(sys, &p.run, r, &perr);
         } else {

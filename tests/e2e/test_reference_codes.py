@@ -23,7 +23,8 @@ ends. ROSS's nodes count from 0, rotord's from 1.
   (overhung shaft ends); the disks at nodes 4 and 6 (rotor5) or 5 and 10
   (rotor6, the 0.35 m disk overhung at the end): the critical speeds
   (test_run_critical_speed), where the 1x line crosses a backward and a
-  forward whirl branch, from a Campbell sweep at 5 rad/s steps.
+  forward whirl branch, from a Campbell sweep at 50 rad/s steps
+  (the crossings are root finds on the eigenvalue).
 - rotor3's unbalance response (test_unbalance): 1 kg m at ROSS node 0 (a
   bearing node, so here a disk of 1e-6 kg at e = 1e6 m on node 1: the mass
   changes the rotor by 1e-8), undamped, at 50 and 100 rad/s: the amplitude
@@ -155,16 +156,19 @@ def test_rotor5_rotor6_critical_speeds():
     for k in (5, 6):
         mdl = model(10, disks[k], 1e6, 1e6)
         mdl["bearings"]["b1"]["node"], mdl["bearings"]["b2"]["node"] = 3, 9
+        # a 50 rad/s step: the crossings are root finds, not
+        # interpolations between speeds
         r = run({"analysis": "campbell", "preset": "none", "model": mdl,
-                 "sweep": {"param": "speed", "from": 40, "to": 300, "step": 5}})
+                 "sweep": {"param": "speed", "from": 0, "to": 300, "step": 50}})
         line = r["campbell"]["lines"][0]
         check(line["label"] == "1x", line["label"])
+        check(all(c["refined"] for c in line["crossings"]), line["crossings"])
         got = sorted((c["speed"], c["whirl"]) for c in line["crossings"])[:6]
         # each pair: the backward crossing first, then the forward one
         check([w for _, w in got] == ["backward", "forward"] * 3, got)
         err = max([err] + [rel(g[0], w) for g, w in zip(got, ross[k])])
     print("measured: ROSS rotor5, rotor6 critical speeds, largest relative difference %.1e" % err)
-    check(err < 1e-6, err)   # our crossings are refined to about 1e-7
+    check(err < 1e-7, err)   # ROSS prints 10 digits; we measured 9.4e-9
 
 
 def test_rotor3_unbalance_response():

@@ -188,7 +188,8 @@ static rotor_status set_speed(void *ctx, double v, rotor_point *p, rotor_error *
     return ROTOR_OK;
 }
 
-static rotor_sweep *campbell_sweep(const rotor_model *m, double from, double to, int n)
+static rotor_sweep *campbell_sweep_refined(const rotor_model *m, double from, double to, int n,
+                                           int refine_evals)
 {
     rotor_point base;
     base.model = *m;
@@ -198,7 +199,8 @@ static rotor_sweep *campbell_sweep(const rotor_model *m, double from, double to,
     double *v = malloc(sizeof *v * n);
     for (int i = 0; i < n; i++)
         v[i] = from + (to - from) * i / (n - 1);
-    rotor_sweep_config cfg = {.analysis = ROTOR_ANALYSIS_CAMPBELL, .max_modes = 8};
+    rotor_sweep_config cfg = {.analysis = ROTOR_ANALYSIS_CAMPBELL, .max_modes = 8,
+                              .refine_evals = refine_evals};
     rotor_sweep *sw;
     rotor_error err;
     assert_int_equal(rotor_sweep_create(&cfg, &base, v, n, set_speed, NULL, &sw, &err), ROTOR_OK);
@@ -206,6 +208,11 @@ static rotor_sweep *campbell_sweep(const rotor_model *m, double from, double to,
         assert_int_equal(rotor_sweep_run_task(sw, i, NULL, &err), ROTOR_OK);
     free(v);
     return sw;
+}
+
+static rotor_sweep *campbell_sweep(const rotor_model *m, double from, double to, int n)
+{
+    return campbell_sweep_refined(m, from, to, n, 0);
 }
 
 /* Test 5a: at zero speed and without damping the Campbell frequencies are
@@ -386,6 +393,67 @@ static void test_cross_coupled_bearing_whirl_and_threshold(void **state)
             fail_msg("d > 0 should stiffen the forward whirl");
         rotor_system_free(s);
     }
+}
+
+/* Test 5d: a refined crossing is a root of its definition, whatever the
+ * sweep's step: at the crossing's speed W the eigenproblem has a root of
+ * frequency W (to 1e-9), on a sweep 500 rad/s coarse where the linear
+ * interpolation between speeds is off by more than 1e-5 (checked below, so
+ * the test fails if the refinement is not done). */
+static double nearest_root_error(const rotor_system *s, double W)
+{
+    rotor_campbell_mode modes[16];
+    int nm;
+    rotor_error err;
+    assert_int_equal(rotor_campbell_point(s, W, NULL, 16, ROTOR_CAMPBELL_MAX_ZETA, modes, NULL,
+                                          &nm, &err),
+                     ROTOR_OK);
+    double best = INFINITY;
+    for (int k = 0; k < nm; k++)
+        best = fmin(best, fabs(modes[k].freq - W) / W);
+    return best;
+}
+
+static void test_campbell_crossings_are_roots(void **state)
+{
+    (void)state;
+    rotor_model m;
+    linear_rotor(&m);
+    rotor_system *s = make(&m);
+    rotor_sweep *fine = campbell_sweep_refined(&m, 0, 3000, 7, 512);
+    rotor_sweep *lin = campbell_sweep_refined(&m, 0, 3000, 7, 0);
+    rotor_campbell c, l;
+    rotor_error err;
+    assert_int_equal(rotor_campbell_track(fine, &c, &err), ROTOR_OK);
+    assert_int_equal(rotor_campbell_track(lin, &l, &err), ROTOR_OK);
+    assert_int_equal(c.n_crossings, l.n_crossings);
+    assert_true(c.n_crossings >= 2);
+    double worst = 0, worst_lin = 0;
+    int fw = 0, bw = 0;
+    for (int i = 0; i < c.n_crossings; i++) {
+        if (!c.crossings[i].refined)
+            fail_msg("crossing %d at %.6g rad/s not refined", i, c.crossings[i].speed);
+        if (l.crossings[i].refined)
+            fail_msg("refine_evals 0 refined crossing %d", i);
+        fw += c.crossings[i].forward;
+        bw += !c.crossings[i].forward;
+        worst = fmax(worst, nearest_root_error(s, c.crossings[i].speed));
+        worst_lin = fmax(worst_lin, nearest_root_error(s, l.crossings[i].speed));
+    }
+    print_message("measured: %d crossings (%d forward, %d backward) on a 500 rad/s sweep: "
+                  "refined within %.1e of a root, interpolated %.1e\n",
+                  c.n_crossings, fw, bw, worst, worst_lin);
+    assert_true(fw >= 1 && bw >= 1);
+    if (!(worst <= 1e-9))
+        fail_msg("a refined crossing is %.3g from a root", worst);
+    if (!(worst_lin > 1e-5))
+        fail_msg("the interpolated crossings are already within %.3g: the test cannot tell",
+                 worst_lin);
+    rotor_campbell_free(&c);
+    rotor_campbell_free(&l);
+    rotor_sweep_free(fine);
+    rotor_sweep_free(lin);
+    rotor_system_free(s);
 }
 
 /* Test 5c: the first forward critical speed of a linear-bearing rotor
@@ -781,6 +849,7 @@ int main(void)
         cmocka_unit_test(test_gyroscopic_split_rigid_disk_limit),
         cmocka_unit_test(test_cross_coupled_bearing_whirl_and_threshold),
         cmocka_unit_test(test_critical_speed_matches_response_peak),
+        cmocka_unit_test(test_campbell_crossings_are_roots),
         cmocka_unit_test(test_sweep_threads_bitwise_equal),
         cmocka_unit_test(test_continuation_carries_the_state),
         cmocka_unit_test(test_auto_protocol_period_1_early),
