@@ -71,11 +71,24 @@ static void step_map(rotor_integrator *it, int n, const double *x0, const double
  * truncation is O(h^2) (measured 5e-7 at this h, 100 times less at h / 10),
  * and the Newton tolerance 1e-13 leaves noise ~ 1e-13 / 2e-5 = 5e-9.
  * Tolerance 1e-5.  With fd = 0 only the tangent is made (into *Jout). */
+/* With sfd_film >= 0 the rings sit on squeeze-film dampers of that film
+ * (docs/supports.md's damper: ROSS's SqueezeFilmDamper example, the ring's
+ * k as centring spring): forces that depend on the velocity, through the
+ * exact tangent's a1 dF/dzd part. */
+static int sfd_film = -1;
+
 static double tangent_error(int split, int steps, int with_fd, double **Jout)
 {
     rotor_model m;
     meshed_paper(&m, split);
     m.disks[0].rub_on = m.disks[1].rub_on = 1;
+    for (int b = 0; sfd_film >= 0 && b < 2; b++) {
+        rotor_bearing *br = &m.bearings[b];
+        br->sfd = (rotor_sfd){.on = 1, .R = 0.06477, .L = 0.02286, .c = 7.62e-5,
+                              .mu = 0.02797, .cavitation = (rotor_cavitation)sfd_film,
+                              .k = br->ring_k, .p_cav = 101325};
+        br->ring_k = br->ring_c = 0;
+    }
     rotor_system *s = make(&m);
     int n = s->n, N = 2 * n;
     rotor_run r;
@@ -208,6 +221,26 @@ static void test_tangent_matches_finite_differences(void **state)
         fail_msg("band and dense tangents differ by %.3g of the largest entry", d / big);
     free(Jd);
     free(Jb);
+}
+
+/* The same check with the rings on squeeze-film dampers (2 pi and pi
+ * films): the damper's force depends on the ring's velocity, so the step's
+ * tangent carries dF/dz + a1 dF/dzd (docs/stability.md s1); a missing or
+ * mis-signed velocity part is an error of order one in the v columns. */
+static void test_tangent_with_dampers_matches_finite_differences(void **state)
+{
+    (void)state;
+    const rotor_cavitation films[2] = {ROTOR_CAVITATION_FULL, ROTOR_CAVITATION_PI};
+    for (int f = 0; f < 2; f++) {
+        sfd_film = (int)films[f];
+        double e = tangent_error(1, 4, 1, NULL);
+        sfd_film = -1;
+        print_message("measured: SFDs (%s film), 4 steps: tangent vs central differences, "
+                      "max column error %.2e (tolerance 1e-5)\n",
+                      f == 0 ? "2 pi" : "pi", e);
+        if (!(e <= 1e-5))
+            fail_msg("with dampers, tangent and finite differences differ by %.3g", e);
+    }
 }
 
 /* ---- Floquet multipliers of a linear rotor ------------------------------------- */
@@ -752,6 +785,7 @@ int main(void)
     openblas_set_num_threads(1);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_tangent_matches_finite_differences),
+        cmocka_unit_test(test_tangent_with_dampers_matches_finite_differences),
         cmocka_unit_test(test_floquet_linear_rotor_matches_campbell),
         cmocka_unit_test(test_lyapunov_linear_rotor_real_parts),
         cmocka_unit_test(test_shooting_quadratic_and_matches_long_run),
