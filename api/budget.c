@@ -84,13 +84,34 @@ static double campbell_speed_s(double dof)
     return CAMPBELL_S_BASE + CAMPBELL_S_PER_DOF3 * dof * dof * dof;
 }
 
+/* Bearings tabulated over speed make a new system at every speed. */
+static int tabulated(const rotor_model *m)
+{
+    for (int b = 0; b < m->n_bearings; b++)
+        if (m->bearings[b].type == ROTOR_BEARING_LINEAR && m->bearings[b].n_table > 0)
+            return 1;
+    return 0;
+}
+
+/* Does every point of the sweep build its own system? */
+static int builds_per_point(const api_request *req)
+{
+    int t = tabulated(&req->base.model), map = req->analysis == ROTOR_ANALYSIS_REGIME_MAP;
+    return req->param.kind == API_PARAM_MODEL || (map && req->param_y.kind == API_PARAM_MODEL) ||
+           (t && (req->param.kind == API_PARAM_SPEED ||
+                  (map && req->param_y.kind == API_PARAM_SPEED)));
+}
+
 /* The crossings' root finds run after the sweep, in one piece that cannot
  * be cancelled: they get the eigenproblems that fit in its cap. */
 int api_campbell_refine_evals(const api_request *req)
 {
     double dof, ch;
     model_size(&req->base.model, &dof, &ch);
-    return (int)min2(floor(API_MAX_UNCANCELLABLE_S / campbell_speed_s(dof)), CAMPBELL_REFINE_MAX);
+    double trial = campbell_speed_s(dof) +
+                   (tabulated(&req->base.model) ? BUILD_S_BASE + BUILD_S_PER_DOF3 * dof * dof * dof
+                                                : 0);
+    return (int)min2(floor(API_MAX_UNCANCELLABLE_S / trial), CAMPBELL_REFINE_MAX);
 }
 
 void api_budget_estimate(const api_request *req, api_budget *out)
@@ -145,10 +166,7 @@ void api_budget_estimate(const api_request *req, api_budget *out)
         break;
     case ROTOR_ANALYSIS_REGIME_MAP:
         /* a cell keeps its summary only: six numbers */
-        out->cpu_s = build_s * (req->param.kind == API_PARAM_MODEL ||
-                                        req->param_y.kind == API_PARAM_MODEL
-                                    ? points + 1
-                                    : 1) +
+        out->cpu_s = build_s * (builds_per_point(req) ? points + 1 : 1) +
                      points * steps * step_s +
                      points * (double)sv->record_revs * sv->steps_per_rev * req->lyapunov * dof *
                          dof * TANGENT_S_PER_DOF2;
@@ -158,7 +176,7 @@ void api_budget_estimate(const api_request *req, api_budget *out)
     case ROTOR_ANALYSIS_BIFURCATION:
     case ROTOR_ANALYSIS_WATERFALL:
         /* a model parameter makes a new system at every point */
-        out->cpu_s = build_s * (req->param.kind == API_PARAM_MODEL ? points + 1 : 1) +
+        out->cpu_s = build_s * (builds_per_point(req) ? points + 1 : 1) +
                      points * steps * step_s +
                      points * (double)sv->record_revs * sv->steps_per_rev * req->lyapunov * dof *
                          dof * TANGENT_S_PER_DOF2;
@@ -172,8 +190,9 @@ void api_budget_estimate(const api_request *req, api_budget *out)
         /* the 1x line and one per spool at most */
         double lines = 1 + (req->base.model.n_shafts > 1 ? req->base.model.n_shafts : 0);
         double refine = api_campbell_refine_evals(req);
-        out->cpu_s = build_s + (points + min2(refine, lines * CAMPBELL_REFINE_PER_LINE)) *
-                                   per_speed;
+        double trials = min2(refine, lines * CAMPBELL_REFINE_PER_LINE);
+        out->cpu_s = build_s + (points + trials) * per_speed +
+                     (builds_per_point(req) ? (points + trials) * build_s : 0);
         if (per_speed > out->uncancellable_s)
             out->uncancellable_s = per_speed;
         if (refine * per_speed > out->uncancellable_s)
@@ -185,7 +204,7 @@ void api_budget_estimate(const api_request *req, api_budget *out)
         /* one line per spin ratio: at most one per shaft */
         double lines = req->base.model.n_shafts > 0 ? req->base.model.n_shafts : 1;
         double per_speed = lines * (CAMPBELL_S_BASE + UNBALANCE_S_PER_DOF3 * dof * dof * dof);
-        out->cpu_s = build_s + points * per_speed;
+        out->cpu_s = build_s * (builds_per_point(req) ? points + 1 : 1) + points * per_speed;
         if (per_speed > out->uncancellable_s)
             out->uncancellable_s = per_speed;
         /* per node and line: x, y amplitude and phase, the ellipse's axes */

@@ -34,7 +34,9 @@ static const char *const STATOR_KEYS[] = {"x", "y", NULL};
 static const char *const PLACE_KEYS[] = {"shaft", "node", "between", NULL};
 static const char *const BALL_KEYS[] = {"type", "Nb", "Kb", "delta0", "r_i", "R_o", "ring", NULL};
 static const char *const LINEAR_KEYS[] = {"type", "kxx", "kxy", "kyx", "kyy",
-                                          "cxx", "cxy", "cyx", "cyy", NULL};
+                                          "cxx", "cxy", "cyx", "cyy", "speeds", NULL};
+/* core's table order (rotor_bearing.table) */
+static const char *const COEF_NAMES[8] = {"kxx", "kxy", "kyx", "kyy", "cxx", "cxy", "cyx", "cyy"};
 static const char *const END_KEYS[] = {"shaft", "node", NULL};
 static const char *const RING_KEYS[] = {"m", "k", "c", "sfd", NULL};
 static const char *const SFD_KEYS[] = {"R", "L", "c", "mu", "cavitation", "k", "housing",
@@ -196,6 +198,22 @@ static json_t *bearing_to_json(const rotor_model *m, const rotor_bearing *k, int
         put_new(o, "ring", ring, bad);
     } else {
         put_new(o, "type", json_string("linear"), bad);
+        if (k->n_table > 0) {
+            /* over speed: the table, each coefficient one value per speed */
+            json_t *sp = json_array();
+            put_new(o, "speeds", sp, bad);
+            for (int i = 0; sp && i < k->n_table; i++)
+                if (json_array_append_new(sp, api_real(k->table_speed[i], bad)) != 0)
+                    *bad = 1;
+            for (int c = 0; c < 8; c++) {
+                json_t *a = json_array();
+                put_new(o, COEF_NAMES[c], a, bad);
+                for (int i = 0; a && i < k->n_table; i++)
+                    if (json_array_append_new(a, api_real(k->table[c][i], bad)) != 0)
+                        *bad = 1;
+            }
+            return o;
+        }
         api_set_real(o, "kxx", k->kxx, bad);
         api_set_real(o, "kxy", k->kxy, bad);
         api_set_real(o, "kyx", k->kyx, bad);
@@ -874,6 +892,76 @@ static void parse_between(const json_t *bj, const char *base, const rotor_model 
         api_errors_add(e, ptr, "an inter-shaft bearing must join two different shafts");
 }
 
+/* A linear bearing's coefficients: numbers (kxx, kyy, cxx, cyy required,
+ * the cross terms 0 by default), or with "speeds" a table over speed
+ * (docs/api.md): each coefficient an array with one value per speed, or a
+ * number for the same value at every speed.  The scalars are then the
+ * table's first row until the request's speed is known
+ * (rotor_model_at_speed). */
+static void parse_linear(const json_t *bj, const char *base, rotor_bearing *k, api_errors *e)
+{
+    double *dst[8] = {&k->kxx, &k->kxy, &k->kyx, &k->kyy, &k->cxx, &k->cxy, &k->cyx, &k->cyy};
+    const json_t *sp = json_object_get(bj, "speeds");
+    char ptr[API_PTR_LEN], item[API_PTR_LEN], text[96];
+    if (!sp) {
+        for (int c = 0; c < 8; c++) {
+            int direct = c == 0 || c == 3 || c == 4 || c == 7;
+            api_get_real(bj, COEF_NAMES[c], base, direct, 0, direct ? API_NONNEG : API_ANY,
+                         dst[c], e);
+        }
+        return;
+    }
+    api_ptr_key(ptr, base, "speeds");
+    size_t n = json_is_array(sp) ? json_array_size(sp) : 0;
+    if (n < 1 || n > ROTOR_MAX_TABLE) {
+        api_errors_add(e, ptr, "must be an array of 1..%d speeds [rad/s], ascending",
+                       ROTOR_MAX_TABLE);
+        return;
+    }
+    for (size_t i = 0; i < n; i++) {
+        const json_t *v = json_array_get(sp, i);
+        api_ptr_index(item, ptr, i);
+        double x = json_is_number(v) ? json_number_value(v) : NAN;
+        if (!api_range_ok(API_NONNEG, x))
+            api_errors_add(e, item, "must be a number >= 0");
+        else if (i > 0 && !(x > k->table_speed[i - 1]))
+            api_errors_add(e, item, "must be above the speed before it");
+        k->table_speed[i] = x;
+    }
+    k->n_table = (int)n;
+    for (int c = 0; c < 8; c++) {
+        int direct = c == 0 || c == 3 || c == 4 || c == 7;
+        api_range r = direct ? API_NONNEG : API_ANY;
+        const json_t *v = json_object_get(bj, COEF_NAMES[c]);
+        api_ptr_key(ptr, base, COEF_NAMES[c]);
+        api_range_text(r, text, sizeof text);
+        for (size_t i = 0; i < n; i++)
+            k->table[c][i] = 0;
+        if (!v) {
+            if (direct)
+                api_errors_add(e, ptr, "required");
+        } else if (json_is_number(v)) {
+            if (!api_range_ok(r, json_number_value(v)))
+                api_errors_add(e, ptr, "must be %s", text);
+            for (size_t i = 0; i < n; i++)
+                k->table[c][i] = json_number_value(v);
+        } else if (!json_is_array(v) || json_array_size(v) != n) {
+            api_errors_add(e, ptr, "must be a number, or an array of %zu numbers (one per "
+                                   "speed)", n);
+        } else {
+            for (size_t i = 0; i < n; i++) {
+                const json_t *x = json_array_get(v, i);
+                api_ptr_index(item, ptr, i);
+                if (!json_is_number(x) || !api_range_ok(r, json_number_value(x)))
+                    api_errors_add(e, item, "must be %s", text);
+                else
+                    k->table[c][i] = json_number_value(x);
+            }
+        }
+        *dst[c] = k->table[c][0];
+    }
+}
+
 static void parse_bearings(const json_t *mj, const json_t *patch, rotor_model *m, api_errors *e)
 {
     const json_t *bearings = api_get_object(mj, "bearings", "/model", 1, e);
@@ -954,14 +1042,7 @@ static void parse_bearings(const json_t *mj, const json_t *patch, rotor_model *m
             api_get_real(ring, "c", ring_base, 1, 0, API_NONNEG, &k->ring_c, e);
             parse_sfd(ring, ring_base, k, e);
         } else {
-            api_get_real(bj, "kxx", base, 1, 0, API_NONNEG, &k->kxx, e);
-            api_get_real(bj, "kyy", base, 1, 0, API_NONNEG, &k->kyy, e);
-            api_get_real(bj, "cxx", base, 1, 0, API_NONNEG, &k->cxx, e);
-            api_get_real(bj, "cyy", base, 1, 0, API_NONNEG, &k->cyy, e);
-            api_get_real(bj, "kxy", base, 0, 0, API_ANY, &k->kxy, e);
-            api_get_real(bj, "kyx", base, 0, 0, API_ANY, &k->kyx, e);
-            api_get_real(bj, "cxy", base, 0, 0, API_ANY, &k->cxy, e);
-            api_get_real(bj, "cyx", base, 0, 0, API_ANY, &k->cyx, e);
+            parse_linear(bj, base, k, e);
         }
     }
     free(names);

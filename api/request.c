@@ -321,6 +321,9 @@ static const char *resolve_param(const char *name, const rotor_model *m, const j
         if (n == 0)
             return sfd ? "the model has no squeeze-film dampers"
                        : ball ? "the model has no ball bearings" : "the model has no linear bearings";
+        for (int b = 0; !ball && b < m->n_bearings; b++)
+            if (m->bearings[b].type == ROTOR_BEARING_LINEAR && m->bearings[b].n_table > 0)
+                return "a bearing tabulated over speed takes its coefficients from its table";
         f = find_field(ball ? BALL_FIELDS : LINEAR_FIELDS, name);
         p->target = API_TARGET_BEARING;
         p->bearing_type = type;
@@ -1213,6 +1216,10 @@ json_t *api_request_normalise(const json_t *doc, api_request *req, api_errors *e
     model_json = model_ok ? api_model_to_json(&req->base.model) : NULL;
     if (model_ok && !model_json)
         goto oom;
+    /* bearings tabulated over speed: the model at the request's speed (a
+     * sweep's points take theirs, core/sweep.c); the normalised model above
+     * keeps the tables */
+    int tabulated = model_ok ? rotor_model_at_speed(&req->base.model, run->speed) : 0;
 
     parse_labels(doc, req, e);   /* not in the normalised request: never hashed */
     parse_rub_flags(doc, &req->base.model, model_ok, e);
@@ -1228,6 +1235,11 @@ json_t *api_request_normalise(const json_t *doc, api_request *req, api_errors *e
     parse_stability(doc, req, model_ok, e);
     if (analysis_ok)   /* whether a sweep is allowed depends on the analysis */
         parse_sweep(doc, req, model_json, model_ok, &form, e);
+    if (tabulated && req->analysis == ROTOR_ANALYSIS_CONTINUATION &&
+        req->param.kind == API_PARAM_SPEED)
+        api_errors_add(e, "/sweep/param",
+                       "a continuation in speed keeps one model: not with bearings tabulated "
+                       "over speed (run a bifurcation, or tabulate nothing)");
 
     /* the work cap, so that no request can hold a worker for ever */
     const rotor_solver *sv = &run->solver;

@@ -357,6 +357,18 @@ static rotor_status check_bearings(const rotor_model *m, rotor_error *err)
             CHECK(finite_all(v, 8), f, "bearing %s: non-finite value", k->name);
             CHECK(k->kxx >= 0 && k->kyy >= 0 && k->cxx >= 0 && k->cyy >= 0, f,
                   "bearing %s: kxx, kyy, cxx, cyy must be >= 0", k->name);
+            CHECK(k->n_table >= 0 && k->n_table <= ROTOR_MAX_TABLE, f,
+                  "bearing %s: a table has 1..%d speeds", k->name, ROTOR_MAX_TABLE);
+            for (int i = 0; i < k->n_table; i++) {
+                double sp = k->table_speed[i];
+                CHECK(isfinite(sp) && sp >= 0 && (i == 0 || sp > k->table_speed[i - 1]), f,
+                      "bearing %s: table speeds must be finite, >= 0 and ascending", k->name);
+                for (int c = 0; c < 8; c++)
+                    CHECK(isfinite(k->table[c][i]) &&
+                              (c == 1 || c == 2 || c == 5 || c == 6 || k->table[c][i] >= 0),
+                          f, "bearing %s: table: non-finite value, or a direct coefficient < 0",
+                          k->name);
+            }
         } else {
             CHECK(0, f, "bearing %s: unknown type", k->name);
         }
@@ -364,6 +376,41 @@ static rotor_status check_bearings(const rotor_model *m, rotor_error *err)
             return st;
     }
     return ROTOR_OK;
+}
+
+int rotor_model_at_speed(rotor_model *m, double speed)
+{
+    int tabulated = 0;
+    for (int b = 0; b < m->n_bearings; b++) {
+        rotor_bearing *k = &m->bearings[b];
+        if (k->type != ROTOR_BEARING_LINEAR || k->n_table <= 0)
+            continue;
+        tabulated++;
+        int n = k->n_table, i = 0;
+        while (i + 2 < n && speed >= k->table_speed[i + 1])
+            i++;
+        double v[8];
+        for (int c = 0; c < 8; c++) {
+            const double *t = k->table[c];
+            if (n == 1 || speed <= k->table_speed[0])
+                v[c] = t[0];
+            else if (speed >= k->table_speed[n - 1])
+                v[c] = t[n - 1];
+            else {
+                double u = (speed - k->table_speed[i]) / (k->table_speed[i + 1] - k->table_speed[i]);
+                v[c] = t[i] + u * (t[i + 1] - t[i]);
+            }
+        }
+        k->kxx = v[0];
+        k->kxy = v[1];
+        k->kyx = v[2];
+        k->kyy = v[3];
+        k->cxx = v[4];
+        k->cxy = v[5];
+        k->cyx = v[6];
+        k->cyy = v[7];
+    }
+    return tabulated;
 }
 
 /* Does bearing b carry static load in direction dir (0 x, 1 y)? A ball

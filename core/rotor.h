@@ -31,6 +31,7 @@
 #define ROTOR_NAME_LEN 32
 #define ROTOR_MAX_OUTPUT_NODES 16
 #define ROTOR_MAX_BALLS 64
+#define ROTOR_MAX_TABLE 32      /* speeds of a linear bearing's coefficient table */
 #define ROTOR_MAX_CASINGS 8
 
 typedef enum rotor_status {
@@ -151,6 +152,13 @@ typedef struct rotor_bearing {
     double ring_m, ring_k, ring_c;   /* outer ring of a bearing to ground */
     /* linear: on the relative motion (inner - outer, or node - ground) */
     double kxx, kxy, kyx, kyy, cxx, cxy, cyx, cyy;
+    /* linear, over speed (n_table > 0): the coefficients at table_speed[i]
+     * [rad/s, ascending] in the order kxx kxy kyx kyy cxx cxy cyx cyy; the
+     * eight above are then the table at the run's speed
+     * (rotor_model_at_speed), interpolated linearly, constant outside */
+    int n_table;
+    double table_speed[ROTOR_MAX_TABLE];
+    double table[8][ROTOR_MAX_TABLE];
     rotor_sfd sfd;                   /* a squeeze-film damper under the ring (ball, to ground) */
 } rotor_bearing;
 
@@ -214,6 +222,11 @@ double rotor_model_node_z(const rotor_model *m, int s, int node);
 /* Checks ranges and references (nodes exist, positive lengths, every shaft
  * supported, ...).  err->field names the offending member. */
 rotor_status rotor_model_check(const rotor_model *m, rotor_error *err);
+
+/* Sets every tabulated linear bearing's coefficients to its table at speed
+ * (linear in speed between the table's speeds, the end values outside).
+ * Returns the number of tabulated bearings (0: m unchanged). */
+int rotor_model_at_speed(rotor_model *m, double speed);
 
 /* ---- the DOF layout: the one owner of where each DOF lives ------------ *
  * DOF of all shafts first (shaft after shaft, 4 per node: x, y, theta_x,

@@ -306,11 +306,18 @@ rotor_status sweep_campbell_at(const rotor_sweep *sw, double speed, rotor_campbe
     rotor_status st = sw->apply(sw->ctx, speed, &p, err);
     if (st != ROTOR_OK)
         return st;
-    if (memcmp(&p.model, &sw->base.model, sizeof p.model) != 0)
-        return rotor_fail(err, ROTOR_EINVAL, "sweep_campbell_at",
-                          "a Campbell sweep's parameter changes the model");
-    return rotor_campbell_point(sw->base_sys, p.run.speed, &p.run.maneuver, sw->cfg.max_modes,
-                                campbell_max_zeta(sw), modes, vecs, n_modes, err);
+    rotor_model_at_speed(&p.model, p.run.speed);
+    rotor_system *own = NULL;
+    const rotor_system *sys = sw->base_sys;
+    if (memcmp(&p.model, &sw->base.model, sizeof p.model) != 0) {
+        if ((st = rotor_system_create(&p.model, &own, err)) != ROTOR_OK)
+            return st;
+        sys = own;
+    }
+    st = rotor_campbell_point(sys, p.run.speed, &p.run.maneuver, sw->cfg.max_modes,
+                              campbell_max_zeta(sw), modes, vecs, n_modes, err);
+    rotor_system_free(own);
+    return st;
 }
 
 static rotor_status run_cell(rotor_sweep *sw, int i, const volatile int *cancel, rotor_error *err)
@@ -326,6 +333,8 @@ static rotor_status run_cell(rotor_sweep *sw, int i, const volatile int *cancel,
     rotor_status st = sw->apply(sw->ctx, sw->values[i % sw->nx], &p, &perr);
     if (st == ROTOR_OK && sw->ny > 0)
         st = sw->apply_y(sw->ctx_y, sw->values_y[i / sw->nx], &p, &perr);
+    /* bearings tabulated over speed: the model at this point's speed */
+    rotor_model_at_speed(&p.model, p.run.speed);
     if (st == ROTOR_OK && memcmp(&p.model, &sw->base.model, sizeof p.model) != 0) {
         st = rotor_system_create(&p.model, &own, &perr);
         sys = own;

@@ -252,6 +252,46 @@ static void test_model_check_rejects_bad_models(void **state)
     assert_non_null(strstr(err.msg, "node"));
 }
 
+/* A linear bearing tabulated over speed: linear between the table's
+ * speeds, exact at them, the end values outside; bearings without a table
+ * and ball bearings untouched; a descending table is refused. */
+static void test_bearing_table_at_speed(void **state)
+{
+    (void)state;
+    rotor_model m;
+    rotor_error err;
+    rotor_model_paper(&m);
+    rotor_bearing *k = &m.bearings[0];
+    k->type = ROTOR_BEARING_LINEAR;
+    k->n_table = 3;
+    const double sp[3] = {100, 200, 400}, kxx[3] = {1e6, 3e6, 4e6}, kxy[3] = {-1e5, 0, 2e5};
+    for (int i = 0; i < 3; i++) {
+        k->table_speed[i] = sp[i];
+        k->table[0][i] = kxx[i];
+        k->table[1][i] = kxy[i];
+        k->table[3][i] = 2 * kxx[i];   /* kyy */
+        k->table[7][i] = 10.0 * (i + 1);   /* cyy */
+    }
+    rotor_bearing ball = m.bearings[1];
+    const double at[6] = {0, 100, 150, 200, 300, 1000};
+    const double want_kxx[6] = {1e6, 1e6, 2e6, 3e6, 3.5e6, 4e6};
+    const double want_kxy[6] = {-1e5, -1e5, -5e4, 0, 1e5, 2e5};
+    const double want_cyy[6] = {10, 10, 15, 20, 25, 30};
+    for (int t = 0; t < 6; t++) {
+        assert_int_equal(rotor_model_at_speed(&m, at[t]), 1);
+        if (k->kxx != want_kxx[t] || k->kxy != want_kxy[t] || k->kyy != 2 * want_kxx[t] ||
+            k->cyy != want_cyy[t] || k->kyx != 0 || k->cxx != 0)
+            fail_msg("at %g rad/s: kxx %.17g kxy %.17g kyy %.17g cyy %.17g", at[t], k->kxx,
+                     k->kxy, k->kyy, k->cyy);
+    }
+    assert_memory_equal(&m.bearings[1], &ball, sizeof ball);
+    assert_int_equal(rotor_model_check(&m, &err), ROTOR_OK);
+    k->table_speed[2] = 150;
+    assert_int_equal(rotor_model_check(&m, &err), ROTOR_EINVAL);
+    rotor_model_paper(&m);
+    assert_int_equal(rotor_model_at_speed(&m, 500), 0);
+}
+
 /* Timoshenko's simply supported beam: with k = n pi / L the frequencies
  * solve (kGA k^2 - rho A w^2)(E I k^2 + kGA - rho I w^2) = (kGA k)^2; the
  * lower root is the bending mode. */
@@ -328,6 +368,7 @@ int main(void)
         cmocka_unit_test(test_rayleigh_reproduces_damping_ratios),
         cmocka_unit_test(test_model_check_rejects_bad_models),
         cmocka_unit_test(test_timoshenko_short_thick_beam),
+        cmocka_unit_test(test_bearing_table_at_speed),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

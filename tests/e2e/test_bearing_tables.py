@@ -1,0 +1,200 @@
+"""Linear bearings tabulated over speed (docs/api.md, docs/model.md s2):
+"speeds" with each coefficient an array (or a number for every speed), the
+coefficients at a run's speed interpolated linearly, the end values outside.
+
+Checked through build/rotor (validate and run):
+- the validation's pointers (an unordered speed, a coefficient of the wrong
+  length, a negative direct coefficient, a continuation in speed, sweeping a
+  tabulated coefficient);
+- the canonical form: a number in a table is the array of that number (same
+  normalised request, same hash);
+- a tabulated model is, at every speed of a sweep, the constant model with
+  the table's values there: Campbell and unbalance response at table speeds,
+  between them (interpolated) and beyond them (the end value), and a single
+  response at an interpolated speed (its static state, natural frequencies
+  and orbit).
+
+Stdlib only; prints "N passed, N failed" last.
+"""
+import copy
+import json
+import os
+import subprocess
+import tempfile
+import traceback
+
+BUILD = os.environ.get("ROTOR_BUILD", os.path.join(os.path.dirname(__file__), "..", "..", "build"))
+ROTOR = os.path.join(BUILD, "rotor")
+
+SPEEDS = [0.0, 100.0, 200.0, 300.0]
+KXX = [1e6, 2e6, 3e6, 4e6]
+KYY = [0.8e6, 1.6e6, 2.4e6, 3.2e6]
+CXX = [300.0, 250.0, 200.0, 150.0]
+KXY = [0.0, 1e5, 2e5, 3e5]
+
+
+def check(cond, what=""):
+    if not cond:
+        raise AssertionError(str(what)[:2000])
+
+
+def rotor(cmd, req):
+    with tempfile.TemporaryDirectory() as d:
+        src, out = os.path.join(d, "req.json"), os.path.join(d, "out.json")
+        with open(src, "w") as f:
+            json.dump(req, f)
+        args = [ROTOR, cmd, src] + (["-o", out] if cmd == "run" else [])
+        p = subprocess.run(args, capture_output=True, timeout=120)
+        if cmd == "validate":
+            return p.returncode, p.stdout.decode(), p.stderr.decode()
+        check(p.returncode == 0, p.stderr.decode())
+        with open(out) as f:
+            return json.load(f)
+
+
+def model(bearing):
+    els = [{"L": 0.25, "R": 0.025}] * 6
+    return {"shaft": {"E": 211e9, "rho": 7810, "elements": els},
+            "disks": {"d1": {"node": 3, "m": 32.6, "Id": 0.18, "Ip": 0.33, "e": 1e-5},
+                      "d2": {"node": 5, "m": 51.5, "Id": 0.42, "Ip": 0.81}},
+            "bearings": {"b1": dict(bearing, type="linear", node=1),
+                         "b2": dict(bearing, type="linear", node=7)},
+            "damping": {"alpha": 0, "beta": 0}, "g": 9.81}
+
+
+TABLE = {"speeds": SPEEDS, "kxx": KXX, "kyy": KYY, "cxx": CXX, "cyy": CXX, "kxy": KXY,
+         "kyx": [-k for k in KXY]}
+
+
+def interp(xs, ys, x):
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[-1]:
+        return ys[-1]
+    i = max(j for j in range(len(xs) - 1) if xs[j] <= x)
+    u = (x - xs[i]) / (xs[i + 1] - xs[i])
+    return ys[i] + u * (ys[i + 1] - ys[i])
+
+
+def constant_at(speed):
+    b = {k: interp(SPEEDS, TABLE[k], speed) for k in ("kxx", "kyy", "cxx", "cyy", "kxy", "kyx")}
+    return model(b)
+
+
+def errors(req):
+    rc, out, err = rotor("validate", req)
+    check(rc != 0, "accepted: %s" % req)
+    return {e["pointer"]: e["message"] for e in json.loads(err)["errors"]}
+
+
+def test_validation_pointers():
+    cases = [
+        (dict(TABLE, speeds=[0, 200, 100, 300]), "/model/bearings/b1/speeds/2", "above"),
+        (dict(TABLE, kxx=[1e6, 2e6, 3e6]), "/model/bearings/b1/kxx", "array of 4"),
+        (dict(TABLE, kyy=[1e6, -1, 3e6, 4e6]), "/model/bearings/b1/kyy/1", ">= 0"),
+        (dict(TABLE, cxx="x"), "/model/bearings/b1/cxx", "array of 4"),
+        (dict(TABLE, speeds=[]), "/model/bearings/b1/speeds", "1..32"),
+        (dict(TABLE, speeds=list(range(33)), kxx=1e6, kyy=1e6, cxx=0, cyy=0, kxy=0, kyx=0),
+         "/model/bearings/b1/speeds", "1..32"),
+        ({k: v for k, v in TABLE.items() if k != "kyy"}, "/model/bearings/b1/kyy", "required"),
+    ]
+    for b, ptr, word in cases:
+        e = errors({"analysis": "campbell", "preset": "none", "model": model(b)})
+        check(ptr in e and word in e[ptr], (ptr, e))
+    # a continuation in speed keeps one model; a tabulated coefficient is
+    # no sweep parameter
+    e = errors({"analysis": "continuation", "preset": "none", "model": model(TABLE),
+                "speed": 150, "sweep": {"param": "speed", "to": 250}})
+    check("/sweep/param" in e and "tabulated" in e["/sweep/param"], e)
+    e = errors({"analysis": "bifurcation", "preset": "none", "model": model(TABLE),
+                "sweep": {"param": "bearings.b1.kxx", "values": [1e6, 2e6]}})
+    check("/sweep/param" in e, e)
+    e = errors({"analysis": "bifurcation", "preset": "none", "model": model(TABLE),
+                "sweep": {"param": "kxx", "values": [1e6, 2e6]}})
+    check("/sweep/param" in e and "tabulated" in e["/sweep/param"], e)
+
+
+def test_canonical_form():
+    # a number in a table is that number at every speed
+    a = dict(TABLE, cxx=200.0, kyx=0.0)
+    b = dict(TABLE, cxx=[200.0] * 4, kyx=[0.0] * 4)
+    req = {"analysis": "campbell", "preset": "none", "sweep": {"param": "speed", "values": [0]}}
+    ra = rotor("run", dict(req, model=model(a)))
+    rb = rotor("run", dict(req, model=model(b)))
+    check(ra["request_hash"] == rb["request_hash"], (ra["request_hash"], rb["request_hash"]))
+    nb = ra["request"]["model"]["bearings"]["b1"]
+    check(nb["speeds"] == SPEEDS and nb["cxx"] == [200.0] * 4 and nb["kxx"] == KXX, nb)
+    rc, out, err = rotor("validate", dict(req, model=model(a)))
+    check(rc == 0, err)
+    # the normalised request is a request: it validates to itself
+    again = json.loads(out[:out.rindex("}") + 1])
+    rc2, out2, err2 = rotor("validate", again)
+    check(rc2 == 0 and out2 == out, err2)
+
+
+def close(a, b, rel):
+    return abs(a - b) <= rel * max(abs(a), abs(b), 1e-300)
+
+
+def test_sweeps_take_the_table_at_each_speed():
+    # table speeds, between them (interpolated), beyond them (the end value)
+    speeds = [0.0, 100.0, 150.0, 300.0, 400.0]
+    tab = rotor("run", {"analysis": "campbell", "preset": "none", "model": model(TABLE),
+                        "sweep": {"param": "speed", "values": speeds}})["campbell"]
+    worst = 0
+    for i, w in enumerate(speeds):
+        ref = rotor("run", {"analysis": "campbell", "preset": "none", "model": constant_at(w),
+                            "sweep": {"param": "speed", "values": [w]}})["campbell"]
+        f = sorted(m["freq"][i] for m in tab["modes"] if m["freq"][i] is not None)
+        g = sorted(m["freq"][0] for m in ref["modes"] if m["freq"][0] is not None)
+        check(len(f) == len(g), (w, f, g))
+        for x, y in zip(f, g):
+            worst = max(worst, abs(x - y) / y)
+    print("measured: Campbell of the tabulated bearings vs the constant ones at 0, 100, "
+          "150, 300, 400 rad/s: largest relative difference %.1e" % worst)
+    check(worst <= 1e-12, worst)
+    # the unbalance response: the same at 150 (interpolated) and 400 (clamped)
+    for w in (150.0, 400.0):
+        u = rotor("run", {"analysis": "unbalance_response", "preset": "none",
+                          "model": model(TABLE), "sweep": {"param": "speed", "values": [50, w]}})
+        v = rotor("run", {"analysis": "unbalance_response", "preset": "none",
+                          "model": constant_at(w), "sweep": {"param": "speed", "values": [w]}})
+        a = u["unbalance_response"]["lines"][0]["nodes"][0]
+        b = v["unbalance_response"]["lines"][0]["nodes"][0]
+        for key in ("x_amp", "y_amp", "x_phase", "y_phase"):
+            check(close(a[key][1], b[key][0], 1e-10), (w, key, a[key][1], b[key][0]))
+
+
+def test_response_takes_the_table_at_its_speed():
+    base = {"analysis": "response", "preset": "none", "speed": 250,
+            "solver": {"transient_revs": 4, "record_revs": 8, "steps_per_rev": 64}}
+    a = rotor("run", dict(base, model=model(TABLE)))
+    b = rotor("run", dict(base, model=constant_at(250)))
+    check(a["model"]["natural_frequencies"] == b["model"]["natural_frequencies"],
+          (a["model"]["natural_frequencies"][:3], b["model"]["natural_frequencies"][:3]))
+    check(a["model"]["static"] == b["model"]["static"], (a["model"]["static"], b["model"]["static"]))
+    oa, ob = a["orbit"][0], b["orbit"][0]
+    check(oa["x"] == ob["x"] and oa["y"] == ob["y"], "orbits differ")
+    # and differs from the model at another speed (the test can fail)
+    c = rotor("run", dict(base, model=constant_at(100)))
+    check(c["model"]["natural_frequencies"] != a["model"]["natural_frequencies"], "no effect")
+
+
+def main():
+    passed = failed = 0
+    for name, fn in sorted(globals().items()):
+        if name.startswith("test_") and callable(fn):
+            try:
+                fn()
+                passed += 1
+                print("ok   " + name)
+            except Exception:
+                failed += 1
+                print("FAIL " + name)
+                traceback.print_exc()
+    print("%d passed, %d failed" % (passed, failed))
+    raise SystemExit(1 if failed else 0)
+
+
+if __name__ == "__main__":
+    main()
