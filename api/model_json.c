@@ -34,7 +34,9 @@ static const char *const STATOR_KEYS[] = {"x", "y", NULL};
 static const char *const PLACE_KEYS[] = {"shaft", "node", "between", NULL};
 static const char *const BALL_KEYS[] = {"type", "Nb", "Kb", "delta0", "r_i", "R_o", "ring", NULL};
 static const char *const LINEAR_KEYS[] = {"type", "kxx", "kxy", "kyx", "kyy",
-                                          "cxx", "cxy", "cyx", "cyy", "speeds", NULL};
+                                          "cxx", "cxy", "cyx", "cyy", "speeds", "interpolation",
+                                          NULL};
+static const char *const INTERP_NAMES[] = {"linear", "pchip", NULL};
 /* core's table order (rotor_bearing.table) */
 static const char *const COEF_NAMES[8] = {"kxx", "kxy", "kyx", "kyy", "cxx", "cxy", "cyx", "cyy"};
 static const char *const END_KEYS[] = {"shaft", "node", NULL};
@@ -200,6 +202,7 @@ static json_t *bearing_to_json(const rotor_model *m, const rotor_bearing *k, int
         put_new(o, "type", json_string("linear"), bad);
         if (k->n_table > 0) {
             /* over speed: the table, each coefficient one value per speed */
+            put_new(o, "interpolation", json_string(INTERP_NAMES[k->table_interp]), bad);
             json_t *sp = json_array();
             put_new(o, "speeds", sp, bad);
             for (int i = 0; sp && i < k->n_table; i++)
@@ -895,7 +898,8 @@ static void parse_between(const json_t *bj, const char *base, const rotor_model 
 /* A linear bearing's coefficients: numbers (kxx, kyy, cxx, cyy required,
  * the cross terms 0 by default), or with "speeds" a table over speed
  * (docs/api.md): each coefficient an array with one value per speed, or a
- * number for the same value at every speed.  The scalars are then the
+ * number for the same value at every speed, read by "interpolation"
+ * ("linear", the default, or "pchip").  The scalars are then the
  * table's first row until the request's speed is known
  * (rotor_model_at_speed). */
 static void parse_linear(const json_t *bj, const char *base, rotor_bearing *k, api_errors *e)
@@ -904,6 +908,10 @@ static void parse_linear(const json_t *bj, const char *base, rotor_bearing *k, a
     const json_t *sp = json_object_get(bj, "speeds");
     char ptr[API_PTR_LEN], item[API_PTR_LEN], text[96];
     if (!sp) {
+        if (json_object_get(bj, "interpolation")) {
+            api_ptr_key(ptr, base, "interpolation");
+            api_errors_add(e, ptr, "only with speeds (a table over speed)");
+        }
         for (int c = 0; c < 8; c++) {
             int direct = c == 0 || c == 3 || c == 4 || c == 7;
             api_get_real(bj, COEF_NAMES[c], base, direct, 0, direct ? API_NONNEG : API_ANY,
@@ -929,6 +937,9 @@ static void parse_linear(const json_t *bj, const char *base, rotor_bearing *k, a
         k->table_speed[i] = x;
     }
     k->n_table = (int)n;
+    int interp = 0;
+    api_get_enum(bj, "interpolation", base, 0, 0, INTERP_NAMES, &interp, e);
+    k->table_interp = interp == 1 ? ROTOR_TABLE_PCHIP : ROTOR_TABLE_LINEAR;
     for (int c = 0; c < 8; c++) {
         int direct = c == 0 || c == 3 || c == 4 || c == 7;
         api_range r = direct ? API_NONNEG : API_ANY;

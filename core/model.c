@@ -359,6 +359,8 @@ static rotor_status check_bearings(const rotor_model *m, rotor_error *err)
                   "bearing %s: kxx, kyy, cxx, cyy must be >= 0", k->name);
             CHECK(k->n_table >= 0 && k->n_table <= ROTOR_MAX_TABLE, f,
                   "bearing %s: a table has 1..%d speeds", k->name, ROTOR_MAX_TABLE);
+            CHECK(k->table_interp == ROTOR_TABLE_LINEAR || k->table_interp == ROTOR_TABLE_PCHIP,
+                  f, "bearing %s: unknown table interpolation", k->name);
             for (int i = 0; i < k->n_table; i++) {
                 double sp = k->table_speed[i];
                 CHECK(isfinite(sp) && sp >= 0 && (i == 0 || sp > k->table_speed[i - 1]), f,
@@ -376,6 +378,56 @@ static rotor_status check_bearings(const rotor_model *m, rotor_error *err)
             return st;
     }
     return ROTOR_OK;
+}
+
+/* The shape-preserving derivative at an end of a PCHIP table (h0 the end
+ * interval, m0 its slope; h1, m1 the next), as scipy's PchipInterpolator. */
+static int sgn(double v) { return (v > 0) - (v < 0); }
+
+static double pchip_end(double h0, double h1, double m0, double m1)
+{
+    double d = ((2 * h0 + h1) * m0 - h0 * m1) / (h0 + h1);
+    if (sgn(d) != sgn(m0))
+        return 0;
+    if (sgn(m0) != sgn(m1) && fabs(d) > 3 * fabs(m0))
+        return 3 * m0;
+    return d;
+}
+
+/* PCHIP's derivative at table point k (Fritsch-Carlson, the weighted
+ * harmonic mean of the slopes on either side; 0 at an extremum). */
+static double pchip_slope(const double *x, const double *y, int n, int k)
+{
+    if (n == 2)
+        return (y[1] - y[0]) / (x[1] - x[0]);
+    if (k == 0)
+        return pchip_end(x[1] - x[0], x[2] - x[1], (y[1] - y[0]) / (x[1] - x[0]),
+                         (y[2] - y[1]) / (x[2] - x[1]));
+    if (k == n - 1)
+        return pchip_end(x[n - 1] - x[n - 2], x[n - 2] - x[n - 3],
+                         (y[n - 1] - y[n - 2]) / (x[n - 1] - x[n - 2]),
+                         (y[n - 2] - y[n - 3]) / (x[n - 2] - x[n - 3]));
+    double h0 = x[k] - x[k - 1], h1 = x[k + 1] - x[k];
+    double m0 = (y[k] - y[k - 1]) / h0, m1 = (y[k + 1] - y[k]) / h1;
+    if (m0 == 0 || m1 == 0 || sgn(m0) != sgn(m1))
+        return 0;
+    double w1 = 2 * h1 + h0, w2 = h1 + 2 * h0;
+    return (w1 + w2) / (w1 / m0 + w2 / m1);
+}
+
+/* Table t over speeds x (n of them) at speed s, inside [x[0], x[n-1]]
+ * between points i and i + 1. */
+static double table_value(const rotor_bearing *k, const double *t, int i, double s)
+{
+    const double *x = k->table_speed;
+    int n = k->n_table;
+    double h = x[i + 1] - x[i], u = (s - x[i]) / h;
+    if (k->table_interp != ROTOR_TABLE_PCHIP || n == 2)
+        return t[i] + u * (t[i + 1] - t[i]);
+    double d0 = pchip_slope(x, t, n, i), d1 = pchip_slope(x, t, n, i + 1);
+    double u2 = u * u, u3 = u2 * u;
+    return (2 * u3 - 3 * u2 + 1) * t[i] + (u3 - 2 * u2 + u) * h * d0 + (3 * u2 - 2 * u3) * t[i + 1] +
+           (u3 - u2) * h * d1;
 }
 
 int rotor_model_at_speed(rotor_model *m, double speed)
@@ -396,10 +448,8 @@ int rotor_model_at_speed(rotor_model *m, double speed)
                 v[c] = t[0];
             else if (speed >= k->table_speed[n - 1])
                 v[c] = t[n - 1];
-            else {
-                double u = (speed - k->table_speed[i]) / (k->table_speed[i + 1] - k->table_speed[i]);
-                v[c] = t[i] + u * (t[i + 1] - t[i]);
-            }
+            else
+                v[c] = table_value(k, t, i, speed);
         }
         k->kxx = v[0];
         k->kxy = v[1];

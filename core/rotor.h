@@ -115,6 +115,14 @@ typedef enum rotor_cavitation {
     ROTOR_CAVITATION_FULL      /* 2 pi film: no cavitation */
 } rotor_cavitation;
 
+/* How a linear bearing's table is read between its speeds (outside it:
+ * the end values, either way). */
+typedef enum rotor_table_interp {
+    ROTOR_TABLE_LINEAR = 0,    /* piecewise linear */
+    ROTOR_TABLE_PCHIP          /* monotone piecewise cubic (Fritsch-Carlson, the
+                                  derivatives of scipy's PchipInterpolator) */
+} rotor_table_interp;
+
 typedef enum rotor_sfd_centre {
     ROTOR_SFD_CENTRE_REST = 0, /* the damper centred on the ring's static position */
     ROTOR_SFD_CENTRE_AXIS      /* on the housing's undeflected position */
@@ -155,8 +163,10 @@ typedef struct rotor_bearing {
     /* linear, over speed (n_table > 0): the coefficients at table_speed[i]
      * [rad/s, ascending] in the order kxx kxy kyx kyy cxx cxy cyx cyy; the
      * eight above are then the table at the run's speed
-     * (rotor_model_at_speed), interpolated linearly, constant outside */
+     * (rotor_model_at_speed), interpolated by table_interp, constant
+     * outside */
     int n_table;
+    rotor_table_interp table_interp;
     double table_speed[ROTOR_MAX_TABLE];
     double table[8][ROTOR_MAX_TABLE];
     rotor_sfd sfd;                   /* a squeeze-film damper under the ring (ball, to ground) */
@@ -224,7 +234,7 @@ double rotor_model_node_z(const rotor_model *m, int s, int node);
 rotor_status rotor_model_check(const rotor_model *m, rotor_error *err);
 
 /* Sets every tabulated linear bearing's coefficients to its table at speed
- * (linear in speed between the table's speeds, the end values outside).
+ * (by its table_interp between the table's speeds, the end values outside).
  * Returns the number of tabulated bearings (0: m unchanged). */
 int rotor_model_at_speed(rotor_model *m, double speed);
 

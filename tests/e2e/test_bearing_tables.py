@@ -9,7 +9,8 @@ Checked through build/rotor (validate and run):
 - the canonical form: a number in a table is the array of that number (same
   normalised request, same hash);
 - a tabulated model is, at every speed of a sweep, the constant model with
-  the table's values there: Campbell and unbalance response at table speeds,
+  the table's values there (linear, and PCHIP written out here from the
+  method): Campbell and unbalance response at table speeds,
   between them (interpolated) and beyond them (the end value), and a single
   response at an interpolated speed (its static state, natural frequencies
   and orbit).
@@ -76,8 +77,46 @@ def interp(xs, ys, x):
     return ys[i] + u * (ys[i + 1] - ys[i])
 
 
-def constant_at(speed):
-    b = {k: interp(SPEEDS, TABLE[k], speed) for k in ("kxx", "kyy", "cxx", "cyy", "kxy", "kyx")}
+def pchip(xs, ys, x):
+    """Fritsch-Carlson monotone cubic (the derivatives of scipy's
+    PchipInterpolator), written from the method, end values outside."""
+    n = len(xs)
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[-1]:
+        return ys[-1]
+    h = [xs[i + 1] - xs[i] for i in range(n - 1)]
+    m = [(ys[i + 1] - ys[i]) / h[i] for i in range(n - 1)]
+    sgn = lambda v: (v > 0) - (v < 0)
+
+    def end(h0, h1, m0, m1):
+        d = ((2 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+        if sgn(d) != sgn(m0):
+            return 0.0
+        if sgn(m0) != sgn(m1) and abs(d) > 3 * abs(m0):
+            return 3 * m0
+        return d
+
+    if n == 2:
+        d = [m[0], m[0]]
+    else:
+        d = [end(h[0], h[1], m[0], m[1])]
+        for k in range(1, n - 1):
+            if m[k - 1] == 0 or m[k] == 0 or sgn(m[k - 1]) != sgn(m[k]):
+                d.append(0.0)
+            else:
+                w1, w2 = 2 * h[k] + h[k - 1], h[k] + 2 * h[k - 1]
+                d.append((w1 + w2) / (w1 / m[k - 1] + w2 / m[k]))
+        d.append(end(h[-1], h[-2], m[-1], m[-2]))
+    i = max(j for j in range(n - 1) if xs[j] <= x)
+    t = (x - xs[i]) / h[i]
+    return ((2 * t ** 3 - 3 * t ** 2 + 1) * ys[i] + (t ** 3 - 2 * t ** 2 + t) * h[i] * d[i] +
+            (3 * t ** 2 - 2 * t ** 3) * ys[i + 1] + (t ** 3 - t ** 2) * h[i] * d[i + 1])
+
+
+def constant_at(speed, table=TABLE, how=interp):
+    b = {k: how(table["speeds"], table[k], speed) for k in ("kxx", "kyy", "cxx", "cyy", "kxy",
+                                                             "kyx")}
     return model(b)
 
 
@@ -101,6 +140,13 @@ def test_validation_pointers():
     for b, ptr, word in cases:
         e = errors({"analysis": "campbell", "preset": "none", "model": model(b)})
         check(ptr in e and word in e[ptr], (ptr, e))
+    e = errors({"analysis": "campbell", "preset": "none",
+                "model": model({"kxx": 1e6, "kyy": 1e6, "cxx": 0, "cyy": 0,
+                                "interpolation": "pchip"})})
+    check("speeds" in e.get("/model/bearings/b1/interpolation", ""), e)
+    e = errors({"analysis": "campbell", "preset": "none",
+                "model": model(dict(TABLE, interpolation="cubic"))})
+    check("/model/bearings/b1/interpolation" in e, e)
     # a continuation in speed keeps one model; a tabulated coefficient is
     # no sweep parameter
     e = errors({"analysis": "continuation", "preset": "none", "model": model(TABLE),
@@ -163,6 +209,36 @@ def test_sweeps_take_the_table_at_each_speed():
         b = v["unbalance_response"]["lines"][0]["nodes"][0]
         for key in ("x_amp", "y_amp", "x_phase", "y_phase"):
             check(close(a[key][1], b[key][0], 1e-10), (w, key, a[key][1], b[key][0]))
+
+
+def test_pchip_between_the_table_speeds():
+    # a table that is not linear in speed, read by PCHIP: the Campbell roots
+    # at speeds between the table's equal the constant model's with the
+    # coefficients of the method written out above, and differ from the
+    # linear reading's
+    t = dict(TABLE, kxx=[1e6, 1.2e6, 3e6, 3.1e6], kyy=[0.8e6, 2e6, 2.2e6, 3.5e6],
+             cxx=[300.0, 120.0, 100.0, 90.0], cyy=[300.0, 120.0, 100.0, 90.0],
+             interpolation="pchip")
+    speeds = [40.0, 150.0, 260.0]
+    tab = rotor("run", {"analysis": "campbell", "preset": "none", "model": model(t),
+                        "sweep": {"param": "speed", "values": speeds}})["campbell"]
+    worst = lin_gap = 0
+    for i, w in enumerate(speeds):
+        f = sorted(m["freq"][i] for m in tab["modes"] if m["freq"][i] is not None)[:4]
+        for how in (pchip, interp):
+            ref = rotor("run", {"analysis": "campbell", "preset": "none",
+                                "model": constant_at(w, t, how),
+                                "sweep": {"param": "speed", "values": [w]}})["campbell"]
+            g = sorted(m["freq"][0] for m in ref["modes"] if m["freq"][0] is not None)[:4]
+            gap = max(abs(x - y) / y for x, y in zip(f, g))
+            if how is pchip:
+                worst = max(worst, gap)
+            else:
+                lin_gap = max(lin_gap, gap)
+    print("measured: PCHIP table vs constant models at 40, 150, 260 rad/s: %.1e (the linear "
+          "reading differs by %.1e)" % (worst, lin_gap))
+    check(worst <= 1e-10, worst)
+    check(lin_gap > 1e-4, lin_gap)
 
 
 def test_response_takes_the_table_at_its_speed():

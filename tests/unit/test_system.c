@@ -290,6 +290,39 @@ static void test_bearing_table_at_speed(void **state)
     assert_int_equal(rotor_model_check(&m, &err), ROTOR_EINVAL);
     rotor_model_paper(&m);
     assert_int_equal(rotor_model_at_speed(&m, 500), 0);
+
+    /* PCHIP: ROSS's small-damping table (test_coefficient_interpolation),
+     * against scipy 1.10.1's PchipInterpolator at four speeds (computed
+     * once; 35 random tables agreed to 1.2e-15 of their largest value) */
+    const double ws[9] = {314.2, 418.9, 523.6, 628.3, 733.0, 837.8, 942.5, 1047.2, 1151.9};
+    const double cs[9] = {3.13, 10.81, 22.99, 30.1, 33.2, 34.0, 33.1, 31.0, 28.4};
+    const double q[4] = {350, 500, 700, 1000};
+    const double scipy[4] = {5.288961280655688, 20.568890928357707, 32.57610976289343,
+                             32.07083504183614};
+    rotor_model_paper(&m);
+    k = &m.bearings[0];
+    k->type = ROTOR_BEARING_LINEAR;
+    k->n_table = 9;
+    k->table_interp = ROTOR_TABLE_PCHIP;
+    for (int i = 0; i < 9; i++) {
+        k->table_speed[i] = ws[i];
+        k->table[4][i] = cs[i];   /* cxx */
+        k->table[0][i] = 1e6;
+    }
+    double worst = 0;
+    for (int t = 0; t < 4; t++) {
+        rotor_model_at_speed(&m, q[t]);
+        worst = fmax(worst, fabs(k->cxx - scipy[t]) / scipy[t]);
+    }
+    for (int i = 0; i < 9; i++) {   /* through the table's points, exactly */
+        rotor_model_at_speed(&m, ws[i]);
+        if (k->cxx != cs[i] || k->kxx != 1e6)
+            fail_msg("PCHIP at the table speed %g: %.17g, not %.17g", ws[i], k->cxx, cs[i]);
+    }
+    print_message("measured: PCHIP table vs scipy's PchipInterpolator, largest relative "
+                  "difference %.1e\n", worst);
+    if (!(worst <= 1e-13))
+        fail_msg("PCHIP differs from scipy's by %.3g", worst);
 }
 
 /* Timoshenko's simply supported beam: with k = n pi / L the frequencies
