@@ -1223,14 +1223,11 @@ json_t *api_request_normalise(const json_t *doc, api_request *req, api_errors *e
 
     parse_labels(doc, req, e);   /* not in the normalised request: never hashed */
     parse_rub_flags(doc, &req->base.model, model_ok, e);
-    if (model_ok && analysis_ok && req->analysis == ROTOR_ANALYSIS_UNBALANCE) {
-        int unbalanced = 0;
-        for (int d = 0; d < req->base.model.n_disks; d++)
-            unbalanced |= req->base.model.disks[d].m * req->base.model.disks[d].e > 0;
-        if (!unbalanced)
-            api_errors_add(e, "/model/disks",
-                           "unbalance_response needs an unbalanced disk (m > 0 and e > 0)");
-    }
+    double ratios[ROTOR_MAX_SHAFTS];
+    if (model_ok && analysis_ok && req->analysis == ROTOR_ANALYSIS_UNBALANCE &&
+        rotor_unbalance_ratios(&req->base.model, ratios) == 0)
+        api_errors_add(e, "/model/disks",
+                       "unbalance_response needs an unbalanced disk (m > 0 and e > 0)");
     parse_output(doc, req, model_ok, e);
     parse_stability(doc, req, model_ok, e);
     if (analysis_ok)   /* whether a sweep is allowed depends on the analysis */

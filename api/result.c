@@ -961,7 +961,7 @@ static void unbalance_section(builder *b, json_t *doc, const api_job *job, json_
     const rotor_model *md = rotor_system_model(sys);
     int n = rotor_sweep_count(sw), nn = job->req.n_out;
     double ratios[ROTOR_MAX_SHAFTS];
-    int nl = rotor_unbalance_ratios(sys, ratios);
+    int nl = rotor_unbalance_ratios(md, ratios);
     json_t *o = new_object(b);
     set(b, doc, "unbalance_response", o);
     if (b->bad)

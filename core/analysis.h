@@ -135,7 +135,7 @@ rotor_status rotor_campbell_point(const rotor_system *sys, double speed,
 /* The distinct spin ratios (shaft speed / reference speed) of the shafts
  * that carry an unbalanced disk (m e > 0), in shaft order: the excitation
  * lines of the unbalance response.  Returns their count (0: no unbalance). */
-int rotor_unbalance_ratios(const rotor_system *sys, double ratios[ROTOR_MAX_SHAFTS]);
+int rotor_unbalance_ratios(const rotor_model *m, double ratios[ROTOR_MAX_SHAFTS]);
 
 /* ---- sweeps as tasks ----------------------------------------------------- */
 

@@ -5,7 +5,6 @@
  * (core/conn.c). */
 #include "core/internal.h"
 
-#include <complex.h>
 #include <float.h>
 #include <lapacke.h>
 #include <math.h>
@@ -630,50 +629,3 @@ void rotor_run_defaults(const rotor_system *sys, double speed, rotor_run *run)
                                      : 0;
 }
 
-/* (K - w^2 M + i w D) X = F with the unbalance F of eq. (28) as phasors:
- * f_x = Re(m e w^2 e^{i phi} e^{iwt}), f_y = Re(-i m e w^2 ...), w the
- * spin of the unbalanced shafts (negative: counter-rotating, the same
- * formula). */
-rotor_status rotor_unbalance_response(const rotor_system *sys, const rotor_maneuver *mv,
-                                      double W, double ratio, double *X_re, double *X_im,
-                                      rotor_error *err)
-{
-    int n = sys->n;
-    rotor_status st = ROTOR_OK;
-    double *K = dense_alloc(n, n), *D = dense_alloc(n, n);
-    lapack_complex_double *A = malloc((size_t)n * n * sizeof *A), *F = calloc((size_t)n, sizeof *F);
-    lapack_int *ipiv = malloc((size_t)n * sizeof *ipiv);
-    if (!K || !D || !A || !F || !ipiv) {
-        st = rotor_fail(err, ROTOR_ENOMEM, "rotor_unbalance_response", "out of memory");
-        goto done;
-    }
-    double w = ratio * W;
-    system_linearised(sys, mv, W, K, D);
-    for (int i = 0; i < n * n; i++)
-        A[i] = (K[i] - w * w * sys->M[i]) + I * (w * D[i]);
-    for (int d = 0; d < sys->model.n_disks; d++) {
-        const rotor_disk *k = &sys->model.disks[d];
-        if (system_disk_ratio(sys, d) != ratio)
-            continue;
-        int a = rotor_layout_node(&sys->layout, k->shaft, k->node);
-        double complex u = k->m * k->e * w * w * cexp(I * k->phase);
-        F[a] += u;
-        F[a + 1] += -I * u;
-    }
-    if (LAPACKE_zgesv(LAPACK_ROW_MAJOR, n, 1, A, n, ipiv, F, 1) != 0) {
-        st = rotor_fail(err, ROTOR_ESINGULAR, "rotor_unbalance_response",
-                        "dynamic stiffness singular at %g rad/s", W);
-        goto done;
-    }
-    for (int i = 0; i < n; i++) {
-        X_re[i] = creal(F[i]);
-        X_im[i] = cimag(F[i]);
-    }
-done:
-    free(K);
-    free(D);
-    free(A);
-    free(F);
-    free(ipiv);
-    return st;
-}
