@@ -34,6 +34,11 @@ SWEEP = {"analysis": "bifurcation", "sweep": {"param": "speed", "values": [1200,
 UNBALANCE = {"analysis": "unbalance_response", "preset": "twin-spool",
              "sweep": {"param": "speed", "values": [0, 900]},
              "output": {"nodes": ["disk1", "hp.node2"]}}
+# a Campbell over a bearing table (PCHIP): each speed its own system, and
+# the crossings' root finds
+with open(os.path.join(HERE, "..", "..", "examples", "campbell-bearing-table.json")) as f:
+    TABLE = json.load(f)
+TABLE["sweep"] = {"param": "speed", "from": 300, "to": 500, "step": 100}
 DIVERGE = {"analysis": "response", "speed": 2400, "rub": {"disk1": True, "disk2": True},
            "model": {"disks": {"disk1": {"rub": {"mu": 0.3}}}},
            "solver": {"transient_revs": 50, "record_revs": 16, "steps_per_rev": 64}}
@@ -145,7 +150,7 @@ def main():
         return 0
     req, bad, sweep, div = write(RESPONSE), write({"analysis": "response", "G": -1}), \
         write(SWEEP), write(DIVERGE)
-    unb = write(UNBALANCE)
+    unb, tab = write(UNBALANCE), write(TABLE)
     try:
         cli("rotor preset paper", ["preset", "paper"], 0)
         cli("rotor validate (good)", ["validate", req], 0)
@@ -157,9 +162,11 @@ def main():
         cli("rotor run diverging (exit 1)", ["run", div], 1)
         cli("rotor run unbalance response, two spools", ["run", unb, "--threads", "2", "-o",
                                                          os.devnull], 0)
+        cli("rotor run Campbell over a bearing table", ["run", tab, "--threads", "2", "-o",
+                                                        os.devnull], 0)
         daemon_session()
     finally:
-        for f in (req, bad, sweep, div, unb):
+        for f in (req, bad, sweep, div, unb, tab):
             os.unlink(f)
     failed = results.count(False)
     print("%d passed, %d failed" % (len(results) - failed, failed))
