@@ -288,6 +288,10 @@ function requestFromForm() {
     req.sweep = { param, from: num('sweep.from'), to: num('sweep.to'), step: num('sweep.step') };
     const dof = field('sweep.dof').value;
     if (!LINEAR.includes(analysis) && dof && dof !== def + '.y') req.sweep.dof = dof;
+    if (analysis === 'campbell') {
+      const z = num('sweep.max_zeta');
+      if (z !== undefined) req.sweep.max_zeta = z;
+    }
     if (analysis === 'continuation') {
       const max = num('sweep.max_points');
       if (max !== undefined) req.sweep.max_points = max;

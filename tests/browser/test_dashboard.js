@@ -170,6 +170,13 @@ async function main() {
       bifPoints === 26 * 16 && bifSeries.length >= 1 && new Set(bifSeries).size === bifSeries.length,
       `${bifPoints} points, colours ${bifSeries}`);
     await page.selectOption('select[name=analysis]', 'campbell');
+    await page.fill('input[name="sweep.max_zeta"]', '0.9');
+    const zReq = JSON.parse(await page.textContent('#request-json'));
+    check('Campbell: the damping bound goes into the request as sweep.max_zeta',
+      zReq.sweep && zReq.sweep.max_zeta === 0.9, JSON.stringify(zReq.sweep));
+    await page.fill('input[name="sweep.max_zeta"]', '');
+    const z0Req = JSON.parse(await page.textContent('#request-json'));
+    check('blank: the default, left out', z0Req.sweep && !('max_zeta' in z0Req.sweep), JSON.stringify(z0Req.sweep));
     await page.click('#submit');
     const camp = await page.waitForSelector('#plots svg[data-kind=campbell]', { timeout: 30000 });
     const campText = await camp.$$eval('text', ts => ts.map(t => t.textContent));
