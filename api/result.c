@@ -114,6 +114,14 @@ static json_t *model_section(builder *b, const rotor_system *sys)
         set(b, st, m->casings[c].name, xy(b, x[k], x[k + 1], "model.static"));
     }
     set(b, o, "static", st);
+    /* the bearings' loads at rest: the force on the shaft at each inner race */
+    json_t *loads = new_object(b);
+    for (int i = 0; loads && i < m->n_bearings; i++) {
+        double F[2];
+        rotor_system_bearing_static_load(sys, i, F);
+        set(b, loads, m->bearings[i].name, xy(b, F[0], F[1], "model.bearing_loads"));
+    }
+    set(b, o, "bearing_loads", loads);
     /* the squeeze-film dampers at rest (docs/supports.md): eccentricity
      * ratio and the damping they add to the linearised system */
     json_t *sfd = NULL;
@@ -605,11 +613,12 @@ static void response_sections(builder *b, json_t *doc, const api_job *job)
     const rotor_response *r = &job->resp;
     const rotor_model *m = &job->req.base.model;
     json_t *orbit = new_array(b), *spec = new_array(b), *poinc = new_array(b),
-           *rub = new_object(b), *stats = new_object(b);
+           *rub = new_object(b), *bear = new_object(b), *stats = new_object(b);
     set(b, doc, "orbit", orbit);
     set(b, doc, "spectrum", spec);
     set(b, doc, "poincare", poinc);
     set(b, doc, "rub", rub);
+    set(b, doc, "bearings", bear);
     set(b, doc, "stats", stats);
     if (b->bad)
         return;
@@ -633,6 +642,17 @@ static void response_sections(builder *b, json_t *doc, const api_job *job)
         set(b, o, "contact_fraction", num(b, r->rub[d].contact_fraction, "rub"));
         set(b, o, "max_normal_force", num(b, r->rub[d].max_normal_force, "rub"));
         set(b, rub, m->disks[d].name, o);
+    }
+    /* each bearing's load over the record (the force on the shaft) */
+    for (int i = 0; i < m->n_bearings; i++) {
+        const rotor_bearing_stats *bs = &r->bearing[i];
+        json_t *o = bs->active ? new_object(b) : NULL;
+        if (!o)
+            continue;
+        set(b, o, "mean_x", num(b, bs->mean[0], "bearings"));
+        set(b, o, "mean_y", num(b, bs->mean[1], "bearings"));
+        set(b, o, "max", num(b, bs->max, "bearings"));
+        set(b, bear, m->bearings[i].name, o);
     }
     set(b, stats, "steps", json_integer(r->steps));
     set(b, stats, "newton_iterations_mean",

@@ -1137,6 +1137,8 @@ int integrator_conn_count(const rotor_integrator *it) { return it->n_conn; }
 const rotor_system *integrator_system(const rotor_integrator *it) { return it->sys; }
 const rotor_conn *integrator_conn(const rotor_integrator *it, int c) { return &it->conn[c]; }
 
+const double *integrator_conn_forces(const rotor_integrator *it) { return it->F; }
+
 /* ---- the tangent map (docs/model.md s13) ------------------------------------------ */
 
 static rotor_status scratch(rotor_integrator *it, int k, rotor_error *err)

@@ -184,6 +184,7 @@ struct rotor_system {
     double *f_g;           /* gravity load vector */
     double *x_static;      /* static equilibrium */
     double tangent[ROTOR_MAX_BEARINGS][4];   /* ball bearing tangents at x_static */
+    double static_load[ROTOR_MAX_BEARINGS][2];   /* bearing loads at x_static */
     double rest[ROTOR_MAX_DISKS][2];         /* disk rest positions */
     double stator[ROTOR_MAX_DISKS][2];       /* disk stator centres */
     double alpha, beta;
@@ -208,6 +209,12 @@ void system_linearised(const rotor_system *sys, const rotor_maneuver *mv, double
 /* Adds the 2x2 coupling k between DOF pair a (x, y) and pair b (or ground
  * when b < 0) as a spring: +k on aa and bb, -k on ab and ba. */
 void system_add_pair(double *A, int n, int a, int b, const double k[4]);
+
+/* The force linear bearing b puts on the shaft at state (x, v) (v may be
+ * NULL: at rest): -(k z + c dz/dt), z the inner race relative to the outer
+ * race or ground. */
+void system_linear_bearing_load(const rotor_system *sys, int b, const double *x, const double *v,
+                                double F[2]);
 
 /* Spin speed ratio of the shaft that disk d sits on. */
 double system_disk_ratio(const rotor_system *sys, int d);
@@ -363,6 +370,9 @@ void integrator_save(const rotor_integrator *it, integrator_snapshot *s);
 void integrator_restore(rotor_integrator *it, const integrator_snapshot *s);
 
 int integrator_conn_count(const rotor_integrator *it);
+/* The connection forces of the current state (2 per connection, in
+ * connection order): node a of connection c receives -F, node b +F. */
+const double *integrator_conn_forces(const rotor_integrator *it);
 const rotor_system *integrator_system(const rotor_integrator *it);
 const rotor_conn *integrator_conn(const rotor_integrator *it, int c);
 

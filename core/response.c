@@ -45,6 +45,35 @@ static void record_rub(const rotor_integrator *it, const rotor_model *md, rotor_
     }
 }
 
+/* Every bearing's load at a recorded step (docs/model.md s10): the ball
+ * bearings' from the step's own connection forces (node a, the shaft,
+ * receives -F), the linear ones from their k and c. */
+static void record_bearings(const rotor_integrator *it, const rotor_system *sys,
+                            rotor_response *out)
+{
+    const double *F = integrator_conn_forces(it);
+    for (int c = 0; c < integrator_conn_count(it); c++) {
+        const rotor_conn *ch = integrator_conn(it, c);
+        if (ch->kind != &conn_kind_ball)
+            continue;
+        rotor_bearing_stats *st = &out->bearing[ch->index];
+        double fx = -F[2 * c], fy = -F[2 * c + 1];
+        st->mean[0] += fx;
+        st->mean[1] += fy;
+        st->max = fmax(st->max, hypot(fx, fy));
+    }
+    for (int b = 0; b < sys->model.n_bearings; b++) {
+        if (sys->model.bearings[b].type != ROTOR_BEARING_LINEAR)
+            continue;
+        double L[2];
+        system_linear_bearing_load(sys, b, rotor_integrator_x(it), rotor_integrator_v(it), L);
+        rotor_bearing_stats *st = &out->bearing[b];
+        st->mean[0] += L[0];
+        st->mean[1] += L[1];
+        st->max = fmax(st->max, hypot(L[0], L[1]));
+    }
+}
+
 /* The squeeze-film dampers at recorded sample i (docs/supports.md): the
  * eccentricity ratio, and whether the short-bearing film's lowest pressure
  * is below -p_cav (it would cavitate). */
@@ -146,6 +175,8 @@ rotor_status response_run_observed(const rotor_system *sys, const rotor_run *run
     }
     for (int d = 0; d < sys->model.n_disks; d++)
         out->rub[d].active = sys->model.disks[d].rub_on;
+    for (int b = 0; !run->section_only && b < sys->model.n_bearings; b++)
+        out->bearing[b].active = 1;
     int n_sfd = 0;
     for (int c = 0; c < integrator_conn_count(it); c++) {
         const rotor_conn *ch = integrator_conn(it, c);
@@ -228,6 +259,8 @@ rotor_status response_run_observed(const rotor_system *sys, const rotor_run *run
             if (i % spr == 0)
                 memcpy(out->poincare + (size_t)(i / spr) * n, x, (size_t)n * sizeof(double));
             record_rub(it, &sys->model, out);
+            if (!run->section_only)
+                record_bearings(it, sys, out);
             if (n_sfd)
                 record_sfd(it, &sys->model, i, out);
         }
@@ -260,6 +293,11 @@ rotor_status response_run_observed(const rotor_system *sys, const rotor_run *run
     for (int d = 0; d < sys->model.n_disks; d++)
         if (out->rub[d].active)
             out->rub[d].contact_fraction /= out->n_samples;
+    for (int b = 0; b < ROTOR_MAX_BEARINGS; b++)
+        if (out->bearing[b].active) {
+            out->bearing[b].mean[0] /= out->n_samples;
+            out->bearing[b].mean[1] /= out->n_samples;
+        }
     for (int b = 0; b < ROTOR_MAX_BEARINGS; b++)
         if (out->sfd[b].active) {
             out->sfd[b].eps_mean /= out->n_samples;

@@ -299,6 +299,10 @@ int rotor_system_natural_frequencies(const rotor_system *sys, const double **fre
 void rotor_system_rayleigh(const rotor_system *sys, double *alpha, double *beta);
 /* Static equilibrium state (length dof); owned by sys. */
 const double *rotor_system_static(const rotor_system *sys);
+/* The load of bearing b at the static equilibrium: the force it puts on the
+ * shaft at its inner race, x and y [N] (they carry the weight: their y sum
+ * is the weight of the shafts and disks under gravity g). */
+void rotor_system_bearing_static_load(const rotor_system *sys, int b, double F[2]);
 /* Global DOF index of x of node (1-based) of shaft s / of the outer ring of
  * bearing b (-1 if the bearing has no ring). */
 int rotor_dof_node(const rotor_system *sys, int s, int node);
@@ -395,6 +399,15 @@ typedef struct rotor_rub_stats {
     double max_normal_force;   /* [N] over the recorded steps */
 } rotor_rub_stats;
 
+/* A bearing's load over the record (docs/model.md s10): the force the
+ * bearing puts on the shaft at its inner race [N] (ball: the Hertz
+ * contacts; linear: -(k z + c dz/dt) on the relative motion). */
+typedef struct rotor_bearing_stats {
+    int active;                /* the run recorded it */
+    double mean[2];            /* x, y: mean over the recorded steps */
+    double max;                /* the largest magnitude over them */
+} rotor_bearing_stats;
+
 /* A squeeze-film damper over the record (docs/supports.md). */
 typedef struct rotor_sfd_stats {
     int active;                /* the bearing has a damper */
@@ -421,6 +434,7 @@ typedef struct rotor_response {
     double *x_end, *v_end;     /* final state, length dof */
     double angle_end;          /* reference angle of the final state */
     rotor_sfd_stats sfd[ROTOR_MAX_BEARINGS];
+    rotor_bearing_stats bearing[ROTOR_MAX_BEARINGS];   /* not in section-only runs */
     /* where the record began and how long it is (the fixed protocol:
      * transient_revs and record_revs), the period the auto protocol found
      * (section periods; 0: none, or the fixed protocol) and its

@@ -389,9 +389,15 @@ static rotor_status static_equilibrium(rotor_system *s, rotor_error *err)
         const rotor_conn *c = &sc->c[k];
         double z[2], F[2];
         conn_relative(c, x, z);
-        if (c->kind == &conn_kind_ball)
+        if (c->kind == &conn_kind_ball) {
             c->kind->force(c, z, NULL, F, s->tangent[c->index], NULL);
+            s->static_load[c->index][0] = -F[0];   /* node a (the shaft) receives -F */
+            s->static_load[c->index][1] = -F[1];
+        }
     }
+    for (int b = 0; b < s->model.n_bearings; b++)
+        if (s->model.bearings[b].type == ROTOR_BEARING_LINEAR)
+            system_linear_bearing_load(s, b, x, NULL, s->static_load[b]);
     for (int d = 0; d < s->model.n_disks; d++) {
         const rotor_disk *k = &s->model.disks[d];
         int a = rotor_layout_node(&s->layout, k->shaft, k->node);
@@ -581,6 +587,30 @@ void rotor_system_rayleigh(const rotor_system *s, double *alpha, double *beta)
     *beta = s->beta;
 }
 const double *rotor_system_static(const rotor_system *s) { return s->x_static; }
+
+void rotor_system_bearing_static_load(const rotor_system *s, int b, double F[2])
+{
+    F[0] = s->static_load[b][0];
+    F[1] = s->static_load[b][1];
+}
+
+void system_linear_bearing_load(const rotor_system *sys, int b, const double *x, const double *v,
+                                double F[2])
+{
+    const rotor_bearing *k = &sys->model.bearings[b];
+    int a = rotor_layout_node(&sys->layout, k->shaft, k->node);
+    int o = k->outer_shaft >= 0 ? rotor_layout_node(&sys->layout, k->outer_shaft, k->outer_node)
+                                : -1;
+    double z[2] = {x[a], x[a + 1]}, zd[2] = {v ? v[a] : 0, v ? v[a + 1] : 0};
+    if (o >= 0) {
+        z[0] -= x[o];
+        z[1] -= x[o + 1];
+        zd[0] -= v ? v[o] : 0;
+        zd[1] -= v ? v[o + 1] : 0;
+    }
+    F[0] = -(k->kxx * z[0] + k->kxy * z[1] + k->cxx * zd[0] + k->cxy * zd[1]);
+    F[1] = -(k->kyx * z[0] + k->kyy * z[1] + k->cyx * zd[0] + k->cyy * zd[1]);
+}
 int rotor_dof_node(const rotor_system *s, int shaft, int node)
 {
     return rotor_layout_node(&s->layout, shaft, node);

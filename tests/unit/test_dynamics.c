@@ -33,6 +33,97 @@ static double complex phasor(const double *x, int n, double dt, double t0, doubl
     return 2.0 * s / n;
 }
 
+/* Bearing loads (docs/model.md s10): the force each bearing puts on the
+ * shaft.  At rest they carry the weight: their y sum is the weight of the
+ * disks (and of the shaft with shaft_gravity), x nothing, on ball and on
+ * linear bearings.  In a run of the linear rotor the mean over the record
+ * is the static load and the largest magnitude that of the static load
+ * plus the frequency-domain harmonic -k X e^{i W t} at the bearing node;
+ * the paper's ball bearings keep their static mean too. */
+static void test_bearing_loads(void **state)
+{
+    (void)state;
+    for (int c = 0; c < 3; c++) {
+        rotor_model m;
+        if (c == 0)
+            rotor_model_paper(&m);
+        else
+            linear_rotor(&m);
+        m.shaft_gravity = c == 2;
+        rotor_system *s = make(&m);
+        double W = m.g * (m.disks[0].m + m.disks[1].m), sum[2] = {0, 0}, F[2];
+        if (c == 2)
+            W += m.g * 7850 * M_PI * 0.025 * 0.025 * 0.52;   /* the shaft, 0.52 m */
+        for (int b = 0; b < m.n_bearings; b++) {
+            rotor_system_bearing_static_load(s, b, F);
+            sum[0] += F[0];
+            sum[1] += F[1];
+        }
+        print_message("measured: %s: static bearing loads sum to (%.3e, %.9g) N, weight %.9g N\n",
+                      c == 0 ? "ball bearings" : c == 1 ? "linear bearings"
+                                                        : "linear, shaft weight",
+                      sum[0], sum[1], W);
+        if (fabs(sum[1] - W) > 1e-8 * W || fabs(sum[0]) > 1e-8 * W)
+            fail_msg("the static bearing loads (%.6g, %.6g) N do not carry the weight %.6g N",
+                     sum[0], sum[1], W);
+        rotor_system_free(s);
+    }
+
+    /* the linear rotor at 400 rad/s: mean and largest load of bearing 1 */
+    rotor_model m;
+    linear_rotor(&m);
+    rotor_system *s = make(&m);
+    rotor_run r;
+    rotor_run_defaults(s, 400, &r);
+    rotor_response out;
+    run(s, &r, NULL, &out);
+    int n = s->n, a = rotor_dof_node(s, 0, 1);
+    double *Xr = malloc(sizeof *Xr * n), *Xi = malloc(sizeof *Xi * n), Fs[2];
+    rotor_error err;
+    assert_int_equal(rotor_unbalance_response(s, NULL, 400, 1, Xr, Xi, &err), ROTOR_OK);
+    rotor_system_bearing_static_load(s, 0, Fs);
+    double k = m.bearings[0].kxx, big = 0;
+    for (int i = 0; i < 20000; i++) {
+        double t = 2 * M_PI * i / 20000;
+        double fx = Fs[0] - k * (Xr[a] * cos(t) - Xi[a] * sin(t));
+        double fy = Fs[1] - k * (Xr[a + 1] * cos(t) - Xi[a + 1] * sin(t));
+        big = fmax(big, hypot(fx, fy));
+    }
+    const rotor_bearing_stats *bs = &out.bearing[0];
+    double em = hypot(bs->mean[0] - Fs[0], bs->mean[1] - Fs[1]) / hypot(Fs[0], Fs[1]);
+    double ex = fabs(bs->max - big) / big;
+    print_message("measured: linear rotor at 400 rad/s, bearing 1: mean load off the static by "
+                  "%.1e, largest %.6g N against %.6g N (%.1e)\n", em, bs->max, big, ex);
+    assert_true(bs->active);
+    if (em > 1e-4 || ex > 2e-3)
+        fail_msg("bearing load: mean off by %.3g, largest off by %.3g", em, ex);
+    rotor_response_free(&out);
+    rotor_system_free(s);
+    free(Xr);
+    free(Xi);
+
+    /* the paper's ball bearings, rub-free at 2400 rad/s: the mean load is
+     * the static one (the ball-pass modulation averages out over 128
+     * revolutions to 1e-3) */
+    rotor_model_paper(&m);
+    s = make(&m);
+    rotor_run_defaults(s, 2400, &r);
+    run(s, &r, NULL, &out);
+    double sm = 0, ss = 0;
+    for (int b = 0; b < 2; b++) {
+        rotor_system_bearing_static_load(s, b, Fs);
+        sm += out.bearing[b].mean[1];
+        ss += Fs[1];
+        assert_true(out.bearing[b].max > Fs[1]);
+    }
+    print_message("measured: paper rotor at 2400 rad/s: mean bearing loads sum to %.6g N, "
+                  "static %.6g N\n", sm, ss);
+    if (fabs(sm - ss) > 1e-3 * ss)
+        fail_msg("the mean ball-bearing loads %.6g N are not the static %.6g N", sm, ss);
+    rotor_response_free(&out);
+    rotor_system_free(s);
+}
+
 /* Test 4: Newmark steady state = (K - W^2 M + i W (C + W G)) X = F within
  * 0.5% in amplitude and phase (as one complex relative error) at three
  * speeds, one at the resonance peak.  The 256 steps/rev period error,
@@ -492,6 +583,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_linear_response_matches_frequency_domain),
+        cmocka_unit_test(test_bearing_loads),
         cmocka_unit_test(test_undamped_energy_conserved),
         cmocka_unit_test(test_halving_dt_converged),
         cmocka_unit_test(test_varying_compliance_order_in_spectrum),
