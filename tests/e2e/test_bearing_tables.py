@@ -21,22 +21,17 @@ import copy
 import json
 import os
 import subprocess
+import sys
 import tempfile
-import traceback
 
-BUILD = os.environ.get("ROTOR_BUILD", os.path.join(os.path.dirname(__file__), "..", "..", "build"))
-ROTOR = os.path.join(BUILD, "rotor")
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
+from harness import ROTOR, check, run as run_tests  # noqa: E402
 
 SPEEDS = [0.0, 100.0, 200.0, 300.0]
 KXX = [1e6, 2e6, 3e6, 4e6]
 KYY = [0.8e6, 1.6e6, 2.4e6, 3.2e6]
 CXX = [300.0, 250.0, 200.0, 150.0]
 KXY = [0.0, 1e5, 2e5, 3e5]
-
-
-def check(cond, what=""):
-    if not cond:
-        raise AssertionError(str(what)[:2000])
 
 
 def rotor(cmd, req):
@@ -256,21 +251,6 @@ def test_response_takes_the_table_at_its_speed():
     check(c["model"]["natural_frequencies"] != a["model"]["natural_frequencies"], "no effect")
 
 
-def main():
-    passed = failed = 0
-    for name, fn in sorted(globals().items()):
-        if name.startswith("test_") and callable(fn):
-            try:
-                fn()
-                passed += 1
-                print("ok   " + name)
-            except Exception:
-                failed += 1
-                print("FAIL " + name)
-                traceback.print_exc()
-    print("%d passed, %d failed" % (passed, failed))
-    raise SystemExit(1 if failed else 0)
-
-
 if __name__ == "__main__":
-    main()
+    sys.exit(run_tests([f for n, f in sorted(globals().items())
+                        if n.startswith("test_") and callable(f)]))

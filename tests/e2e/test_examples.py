@@ -6,16 +6,11 @@ Stdlib only; prints "N passed, N failed" last.
 import glob
 import os
 import subprocess
-import traceback
+import sys
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
-BUILD = os.environ.get("ROTOR_BUILD", os.path.join(ROOT, "build"))
-ROTOR = os.path.join(BUILD, "rotor")
-
-
-def check(cond, what=""):
-    if not cond:
-        raise AssertionError(str(what)[:2000])
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
+from harness import ROTOR, check, run as run_tests  # noqa: E402
 
 
 def test_every_example_validates():
@@ -27,21 +22,6 @@ def test_every_example_validates():
     print("measured: %d examples valid" % len(files))
 
 
-def main():
-    passed = failed = 0
-    for name, fn in sorted(globals().items()):
-        if name.startswith("test_") and callable(fn):
-            try:
-                fn()
-                passed += 1
-                print("ok   " + name)
-            except Exception:
-                failed += 1
-                print("FAIL " + name)
-                traceback.print_exc()
-    print("%d passed, %d failed" % (passed, failed))
-    raise SystemExit(1 if failed else 0)
-
-
 if __name__ == "__main__":
-    main()
+    sys.exit(run_tests([f for n, f in sorted(globals().items())
+                        if n.startswith("test_") and callable(f)]))

@@ -46,19 +46,14 @@ import json
 import math
 import os
 import subprocess
+import sys
 import tempfile
-import traceback
 
-BUILD = os.environ.get("ROTOR_BUILD", os.path.join(os.path.dirname(__file__), "..", "..", "build"))
-ROTOR = os.path.join(BUILD, "rotor")
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
+from harness import ROTOR, check, run as run_tests  # noqa: E402
 
 RHO, E, G_SHEAR = 7810.0, 211e9, 81.2e9
 NU = E / (2 * G_SHEAR) - 1
-
-
-def check(cond, what=""):
-    if not cond:
-        raise AssertionError(str(what)[:2000])
 
 
 def run(req):
@@ -255,21 +250,6 @@ def test_friswell_examples():
           "last digit")
 
 
-def main():
-    passed = failed = 0
-    for name, fn in sorted(globals().items()):
-        if name.startswith("test_") and callable(fn):
-            try:
-                fn()
-                passed += 1
-                print("ok   " + name)
-            except Exception:
-                failed += 1
-                print("FAIL " + name)
-                traceback.print_exc()
-    print("%d passed, %d failed" % (passed, failed))
-    raise SystemExit(1 if failed else 0)
-
-
 if __name__ == "__main__":
-    main()
+    sys.exit(run_tests([f for n, f in sorted(globals().items())
+                        if n.startswith("test_") and callable(f)]))
