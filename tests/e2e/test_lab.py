@@ -109,6 +109,9 @@ def test_batch_summary_of_a_custom_model():
         res = json.load(open(r["file"]))
         check(sorted(res["request"]["rub"]) == ["d1", "d2", "d3"], res["request"]["rub"])
         check(all(v == (r["rub"] == "on") for v in res["request"]["rub"].values()), r["name"])
+        check(len(res["bearings"]) >= 2, res["bearings"])   # the dynamic bearing loads
+        for b, load in res["bearings"].items():
+            check(float(r["%s max_load [N]" % b]) == load["max"], (b, r, load))
         if r["rub"] == "on":
             for d in ("d1", "d2", "d3"):
                 check(float(r["%s contact_fraction" % d]) == res["rub"][d]["contact_fraction"])

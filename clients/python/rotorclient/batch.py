@@ -253,6 +253,10 @@ def summarise(result):
             row["contact_fraction_max"] = max(r.get("contact_fraction", 0) for r in rub.values())
             row["max_normal_force_max [N]"] = max(r.get("max_normal_force", 0)
                                                   for r in rub.values())
+    bearings = result.get("bearings")   # a response's dynamic bearing loads
+    if isinstance(bearings, dict):
+        for name, b in sorted(bearings.items()):
+            row["%s max_load [N]" % name] = b.get("max")
     sweep = (result.get("bifurcation") or result.get("waterfall") or result.get("campbell") or
              result.get("unbalance_response"))
     bif = result.get("bifurcation")
