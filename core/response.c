@@ -175,8 +175,11 @@ rotor_status response_run_observed(const rotor_system *sys, const rotor_run *run
     }
     for (int d = 0; d < sys->model.n_disks; d++)
         out->rub[d].active = sys->model.disks[d].rub_on;
+    /* (ball bearings replaced by their static tangents have no contact
+     * forces to record) */
     for (int b = 0; !run->section_only && b < sys->model.n_bearings; b++)
-        out->bearing[b].active = 1;
+        out->bearing[b].active =
+            !(run->linear_bearings && sys->model.bearings[b].type == ROTOR_BEARING_BALL);
     int n_sfd = 0;
     for (int c = 0; c < integrator_conn_count(it); c++) {
         const rotor_conn *ch = integrator_conn(it, c);
