@@ -284,6 +284,37 @@ static table_status table_rub(FILE *f, const json_t *doc)
     return TABLE_OK;
 }
 
+/* bearings (a response): bearing, its load at rest (model.bearing_loads)
+ * and over the record: static_x, static_y, mean_x, mean_y, max [N] */
+static table_status table_bearings(FILE *f, const json_t *doc)
+{
+    const json_t *bs = json_object_get(doc, "bearings");
+    if (!json_is_object(bs))
+        return TABLE_ABSENT;
+    if (!f)
+        return TABLE_OK;
+    const json_t *rest = json_object_get(json_object_get(doc, "model"), "bearing_loads");
+    fputs("bearing,static_x [N],static_y [N],mean_x [N],mean_y [N],max [N]\n", f);
+    const char *name;
+    const json_t *b;
+    json_object_foreach((json_t *)bs, name, b) {
+        const json_t *s = json_object_get(rest, name);
+        put_text(f, name);
+        sep(f);
+        put_json(f, json_object_get(s, "x"));
+        sep(f);
+        put_json(f, json_object_get(s, "y"));
+        sep(f);
+        put_json(f, json_object_get(b, "mean_x"));
+        sep(f);
+        put_json(f, json_object_get(b, "mean_y"));
+        sep(f);
+        put_json(f, json_object_get(b, "max"));
+        eol(f);
+    }
+    return TABLE_OK;
+}
+
 /* The sweep section (bifurcation, waterfall, campbell, regime map,
  * unbalance response) of the document. */
 static const json_t *sweep_section(const json_t *doc)
@@ -798,7 +829,8 @@ static const struct {
 } tables[] = {
     {"orbit", table_orbit},       {"spectrum", table_spectrum},
     {"peaks", table_peaks},       {"poincare", table_poincare},
-    {"rub", table_rub},           {"bifurcation", table_bifurcation},
+    {"rub", table_rub},           {"bearings", table_bearings},
+    {"bifurcation", table_bifurcation},
     {"waterfall", table_waterfall}, {"campbell", table_campbell},
     {"regime_map", table_regime_map}, {"sfd", table_sfd},
     {"failures", table_failures}, {"continuation", table_continuation},

@@ -30,8 +30,8 @@ static void usage(void)
                     "       rotor validate REQ.json\n"
                     "       rotor preset NAME   (paper, friswell-coaxial, twin-spool)\n"
                     "REQ.json and RESULT.json may be - for stdin.  --csv writes one table of\n"
-                    "the result as CSV (T: orbit, spectrum, peaks, poincare, rub, bifurcation,\n"
-                    "waterfall, campbell, regime_map, sfd, failures, continuation,\n"
+                    "the result as CSV (T: orbit, spectrum, peaks, poincare, rub, bearings,\n"
+                    "bifurcation, waterfall, campbell, regime_map, sfd, failures, continuation,\n"
                     "bifurcation_points, multipliers, lyapunov, unbalance_response; default\n"
                     "the analysis's main table).\n");
 }

@@ -169,7 +169,7 @@ def test_result_object_without_numpy():
     t = r.table("rub")
     check(list(t) == ["disk", "contact_fraction", "max_normal_force [N]"], list(t))
     check(list(t["disk"]) == ["d1", "d2", "d3"], t["disk"])
-    check(r.tables() == ["orbit", "spectrum", "peaks", "poincare", "rub"], r.tables())
+    check(r.tables() == ["orbit", "spectrum", "peaks", "poincare", "rub", "bearings"], r.tables())
     text = c.result_csv(job["id"], "rub")
     lines = text.splitlines()
     check(lines[0] == "disk,contact_fraction,max_normal_force [N]" and len(lines) == 4, lines)

@@ -133,7 +133,8 @@ def test_to_dataframe_equals_the_daemons_csv():
         print("SKIP to_dataframe: no pandas (sudo apt-get install python3-pandas)")
         return
     c = client()
-    for name, tables in (("RESPONSE", ["orbit", "spectrum", "peaks", "poincare", "rub"]),
+    for name, tables in (("RESPONSE", ["orbit", "spectrum", "peaks", "poincare", "rub",
+                                       "bearings"]),
                          ("BIFURCATION", [None, "failures"]), ("WATERFALL", [None]),
                          ("CAMPBELL", [None]), ("REGIME_MAP", [None, "failures"]),
                          ("PERIODIC", [None, "poincare"]),

@@ -59,8 +59,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     static const char *const tables[] = {
         NULL,       "orbit",        "spectrum",           "peaks",       "poincare",
-        "rub",      "bifurcation",  "waterfall",          "campbell",    "regime_map",
-        "sfd",      "failures",     "continuation",       "bifurcation_points",
+        "rub",      "bearings",     "bifurcation",        "waterfall",   "campbell",
+        "regime_map", "sfd",        "failures",           "continuation", "bifurcation_points",
         "multipliers", "lyapunov",  "unbalance_response", "no-such-table",
     };
     for (size_t i = 0; i < sizeof tables / sizeof tables[0]; i++) {

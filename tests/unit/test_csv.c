@@ -60,7 +60,10 @@ static json_t *problem_of(const char *doc, const char *table)
     "\"peaks_x\":[{\"order\":1,\"freq_hz\":10,\"amp\":2e-5}],"                          \
     "\"peaks_y\":[{\"order\":1,\"freq_hz\":10,\"amp\":3e-5,\"label\":\"1 + r_hp\"}]}],"  \
     "\"poincare\":[{\"node\":\"disk1\",\"x\":[1,2],\"y\":[3,4]}],"                      \
-    "\"rub\":{\"disk1\":{\"contact_fraction\":0.25,\"max_normal_force\":12.5}}}"
+    "\"rub\":{\"disk1\":{\"contact_fraction\":0.25,\"max_normal_force\":12.5}},"    \
+    "\"model\":{\"bearing_loads\":{\"b2\":{\"x\":0,\"y\":150},\"b1\":{\"x\":-1,\"y\":250}}}," \
+    "\"bearings\":{\"b2\":{\"mean_x\":0.5,\"mean_y\":151,\"max\":300},"               \
+    "\"b1\":{\"mean_x\":-1.5,\"mean_y\":249,\"max\":400}}}"
 
 static void test_orbit_is_one_row_per_sample_and_node(void **state)
 {
@@ -91,6 +94,11 @@ static void test_spectrum_peaks_poincare_rub_tables(void **state)
     assert_csv(RESPONSE, "rub",
                "disk,contact_fraction,max_normal_force [N]\n"
                "disk1,0.25,12.5\n");
+    /* the document's order; each row joins its load at rest */
+    assert_csv(RESPONSE, "bearings",
+               "bearing,static_x [N],static_y [N],mean_x [N],mean_y [N],max [N]\n"
+               "b2,0,150,0.5,151,300\n"
+               "b1,-1,250,-1.5,249,400\n");
 }
 
 #define BIFURCATION                                                                     \
@@ -313,7 +321,7 @@ static void test_missing_table_lists_what_the_result_has(void **state)
     json_t *p = problem_of(RESPONSE, "campbell");
     assert_string_equal(json_string_value(json_object_get(p, "detail")),
                         "the result has no table 'campbell' (it has: orbit, spectrum, "
-                        "peaks, poincare, rub)");
+                        "peaks, poincare, rub, bearings)");
     json_decref(p);
     p = problem_of(BIFURCATION, "orbit");
     assert_string_equal(json_string_value(json_object_get(p, "detail")),

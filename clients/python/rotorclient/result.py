@@ -42,7 +42,7 @@ PARAM_UNITS = {"speed": "rad/s", "maneuver.v": "m/s", "v": "m/s", "m": "kg", "Id
                "R": "m", "r": "m", "E": "Pa", "rho": "kg/m^3", "g": "m/s^2", "x": "m",
                "y": "m", "z0": "m", "alpha": "1/s", "beta": "s", "kx": "N/m", "ky": "N/m",
                "cx": "N s/m", "cy": "N s/m", "z": "m", "p_cav": "Pa"}
-TABLES = ("orbit", "spectrum", "peaks", "poincare", "rub", "bifurcation", "waterfall",
+TABLES = ("orbit", "spectrum", "peaks", "poincare", "rub", "bearings", "bifurcation", "waterfall",
           "campbell", "regime_map", "sfd", "failures", "continuation", "bifurcation_points",
           "multipliers", "lyapunov", "unbalance_response")
 SWEEPS = ("bifurcation", "waterfall", "campbell", "regime_map", "unbalance_response")
@@ -291,6 +291,15 @@ class Result(dict):
         rows = [(d, r.get("contact_fraction"), r.get("max_normal_force"))
                 for d, r in self["rub"].items()]
         return ["disk", "contact_fraction", "max_normal_force [N]"], rows
+
+    def _rows_bearings(self):
+        if not isinstance(self.get("bearings"), dict):
+            return None
+        rest = (self.get("model") or {}).get("bearing_loads") or {}
+        rows = [(n, (rest.get(n) or {}).get("x"), (rest.get(n) or {}).get("y"), b.get("mean_x"),
+                 b.get("mean_y"), b.get("max")) for n, b in self["bearings"].items()]
+        return ["bearing", "static_x [N]", "static_y [N]", "mean_x [N]", "mean_y [N]",
+                "max [N]"], rows
 
     def _failure(self, i):
         for f in self.failures:
