@@ -1323,6 +1323,8 @@ function summary(r) {
   if (r.rub) {
     for (const [d, v] of Object.entries(r.rub)) parts.push(`${d} contact ${fmt(100 * v.contact_fraction)} %, peak ${fmt(v.max_normal_force)} N`);
   }
+  // each bearing's largest load over the record (the force on the shaft)
+  for (const [b, v] of Object.entries(r.bearings || {})) parts.push(`${b} load max ${fmt(v.max)} N`);
   const s = sweepOf(r);
   if (s && (s.failures || []).length) parts.push(`${s.failures.length} of ${(s.values || s.speeds || s.regime.flat()).length} points failed`);
   if (r.regime_map) parts.push(Object.entries(r.regime_map.counts).map(([k, v]) => `${v} ${k}`).join(', '));

@@ -151,6 +151,10 @@ async function main() {
       spectrum.labels.some(l => /^order \(multiples of f = 381\.97 Hz\)$/.test(l)) &&
       spectrum.labels.includes('amplitude (µm)'), JSON.stringify(spectrum && spectrum.labels.slice(-6)));
 
+    const respSummary = await page.textContent('#result-summary');
+    check('the summary gives each bearing\'s largest load',
+      /bearing1 load max [0-9.]+ N/.test(respSummary) && /bearing2 load max [0-9.]+ N/.test(respSummary), respSummary);
+
     fs.mkdirSync(path.dirname(shot), { recursive: true });
     await page.screenshot({ path: shot, fullPage: true });
     console.log(`submit -> successful -> plotted in ${seconds.toFixed(2)} s; screenshot ${shot}`);
