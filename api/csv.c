@@ -80,6 +80,16 @@ static void put_json(FILE *f, const json_t *v)
 static void sep(FILE *f) { fputc(',', f); }
 static void eol(FILE *f) { fputc('\n', f); }
 
+/* The members keys[0..n-1] of object o (may be NULL: empty fields), each
+ * after a separator. */
+static void put_members(FILE *f, const json_t *o, const char *const *keys, size_t n)
+{
+    for (size_t k = 0; k < n; k++) {
+        sep(f);
+        put_json(f, json_object_get(o, keys[k]));
+    }
+}
+
 static const char *str_member(const json_t *o, const char *key)
 {
     const char *s = json_string_value(json_object_get(o, key));
@@ -226,18 +236,12 @@ static table_status table_peaks(FILE *f, const json_t *doc)
             snprintf(key, sizeof key, "peaks_%s", comp[c]);
             size_t i;
             const json_t *p;
+            static const char *const cols[] = {"order", "freq_hz", "amp", "label"};
             json_array_foreach(array_member(s, key), i, p) {
                 put_text(f, str_member(s, "node"));
                 sep(f);
                 fputs(comp[c], f);
-                sep(f);
-                put_json(f, json_object_get(p, "order"));
-                sep(f);
-                put_json(f, json_object_get(p, "freq_hz"));
-                sep(f);
-                put_json(f, json_object_get(p, "amp"));
-                sep(f);
-                put_json(f, json_object_get(p, "label"));
+                put_members(f, p, cols, 4);
                 eol(f);
             }
         }
@@ -271,14 +275,12 @@ static table_status table_rub(FILE *f, const json_t *doc)
     if (!f)
         return TABLE_OK;
     fputs("disk,contact_fraction,max_normal_force [N]\n", f);
+    static const char *const cols[] = {"contact_fraction", "max_normal_force"};
     const char *disk;
     const json_t *r;
     json_object_foreach((json_t *)rub, disk, r) {
         put_text(f, disk);
-        sep(f);
-        put_json(f, json_object_get(r, "contact_fraction"));
-        sep(f);
-        put_json(f, json_object_get(r, "max_normal_force"));
+        put_members(f, r, cols, 2);
         eol(f);
     }
     return TABLE_OK;
@@ -295,21 +297,13 @@ static table_status table_bearings(FILE *f, const json_t *doc)
         return TABLE_OK;
     const json_t *rest = json_object_get(json_object_get(doc, "model"), "bearing_loads");
     fputs("bearing,static_x [N],static_y [N],mean_x [N],mean_y [N],max [N]\n", f);
+    static const char *const at_rest[] = {"x", "y"}, *const over[] = {"mean_x", "mean_y", "max"};
     const char *name;
     const json_t *b;
     json_object_foreach((json_t *)bs, name, b) {
-        const json_t *s = json_object_get(rest, name);
         put_text(f, name);
-        sep(f);
-        put_json(f, json_object_get(s, "x"));
-        sep(f);
-        put_json(f, json_object_get(s, "y"));
-        sep(f);
-        put_json(f, json_object_get(b, "mean_x"));
-        sep(f);
-        put_json(f, json_object_get(b, "mean_y"));
-        sep(f);
-        put_json(f, json_object_get(b, "max"));
+        put_members(f, json_object_get(rest, name), at_rest, 2);
+        put_members(f, b, over, 3);
         eol(f);
     }
     return TABLE_OK;
@@ -614,10 +608,7 @@ static size_t branches_of(const json_t *c, const json_t *br[2], const char *name
 static void put_multiplier(FILE *f, const json_t *mu)
 {
     static const char *const keys[] = {"re", "im", "modulus", "argument"};
-    for (size_t i = 0; i < sizeof keys / sizeof keys[0]; i++) {
-        sep(f);
-        put_json(f, json_object_get(mu, keys[i]));
-    }
+    put_members(f, mu, keys, sizeof keys / sizeof keys[0]);
 }
 
 /* continuation: branch, index, <param> [unit], <dof> [m], norm [m], p2p [m],
@@ -814,10 +805,7 @@ static table_status table_failures(FILE *f, const json_t *doc)
         sep(f);
         put_json(f, json_object_get(fl, "value"));
         static const char *const keys[] = {"cause", "where", "t", "speed", "whirl", "detail"};
-        for (size_t i = 0; i < sizeof keys / sizeof keys[0]; i++) {
-            sep(f);
-            put_json(f, json_object_get(p, keys[i]));
-        }
+        put_members(f, p, keys, sizeof keys / sizeof keys[0]);
         eol(f);
     }
     return TABLE_OK;

@@ -904,7 +904,6 @@ static void parse_between(const json_t *bj, const char *base, const rotor_model 
  * (rotor_model_at_speed). */
 static void parse_linear(const json_t *bj, const char *base, rotor_bearing *k, api_errors *e)
 {
-    double *dst[8] = {&k->kxx, &k->kxy, &k->kyx, &k->kyy, &k->cxx, &k->cxy, &k->cyx, &k->cyy};
     const json_t *sp = json_object_get(bj, "speeds");
     char ptr[API_PTR_LEN], item[API_PTR_LEN], text[96];
     if (!sp) {
@@ -915,7 +914,7 @@ static void parse_linear(const json_t *bj, const char *base, rotor_bearing *k, a
         for (int c = 0; c < 8; c++) {
             int direct = c == 0 || c == 3 || c == 4 || c == 7;
             api_get_real(bj, COEF_NAMES[c], base, direct, 0, direct ? API_NONNEG : API_ANY,
-                         dst[c], e);
+                         rotor_bearing_coefficient(k, c), e);
         }
         return;
     }
@@ -969,7 +968,7 @@ static void parse_linear(const json_t *bj, const char *base, rotor_bearing *k, a
                     k->table[c][i] = json_number_value(x);
             }
         }
-        *dst[c] = k->table[c][0];
+        *rotor_bearing_coefficient(k, c) = k->table[c][0];
     }
 }
 

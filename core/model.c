@@ -430,6 +430,13 @@ static double table_value(const rotor_bearing *k, const double *t, int i, double
            (u3 - u2) * h * d1;
 }
 
+double *rotor_bearing_coefficient(rotor_bearing *b, int c)
+{
+    double *const at[8] = {&b->kxx, &b->kxy, &b->kyx, &b->kyy,
+                           &b->cxx, &b->cxy, &b->cyx, &b->cyy};
+    return at[c];
+}
+
 int rotor_model_at_speed(rotor_model *m, double speed)
 {
     int tabulated = 0;
@@ -441,24 +448,14 @@ int rotor_model_at_speed(rotor_model *m, double speed)
         int n = k->n_table, i = 0;
         while (i + 2 < n && speed >= k->table_speed[i + 1])
             i++;
-        double v[8];
+        /* the end values outside the table */
+        int below = n == 1 || speed <= k->table_speed[0], above = speed >= k->table_speed[n - 1];
         for (int c = 0; c < 8; c++) {
             const double *t = k->table[c];
-            if (n == 1 || speed <= k->table_speed[0])
-                v[c] = t[0];
-            else if (speed >= k->table_speed[n - 1])
-                v[c] = t[n - 1];
-            else
-                v[c] = table_value(k, t, i, speed);
+            *rotor_bearing_coefficient(k, c) = below   ? t[0]
+                                               : above ? t[n - 1]
+                                                       : table_value(k, t, i, speed);
         }
-        k->kxx = v[0];
-        k->kxy = v[1];
-        k->kyx = v[2];
-        k->kyy = v[3];
-        k->cxx = v[4];
-        k->cxy = v[5];
-        k->cyx = v[6];
-        k->cyy = v[7];
     }
     return tabulated;
 }

@@ -237,6 +237,9 @@ rotor_status rotor_model_check(const rotor_model *m, rotor_error *err);
  * (by its table_interp between the table's speeds, the end values outside).
  * Returns the number of tabulated bearings (0: m unchanged). */
 int rotor_model_at_speed(rotor_model *m, double speed);
+/* A linear bearing's coefficient c in the table's order (0..7: kxx kxy kyx
+ * kyy cxx cxy cyx cyy). */
+double *rotor_bearing_coefficient(rotor_bearing *b, int c);
 
 /* ---- the DOF layout: the one owner of where each DOF lives ------------ *
  * DOF of all shafts first (shaft after shaft, 4 per node: x, y, theta_x,

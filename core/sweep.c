@@ -298,24 +298,39 @@ static double campbell_max_zeta(const rotor_sweep *sw)
 
 const rotor_sweep_config *sweep_config(const rotor_sweep *sw) { return &sw->cfg; }
 
+/* The point at x (and at *y on a map) with the system it runs on: the
+ * base system, or *own, built here when the values change the model (a
+ * model parameter, or bearings tabulated over speed at another speed). */
+static rotor_status point_at(const rotor_sweep *sw, double x, const double *y, rotor_point *p,
+                             rotor_system **own, const rotor_system **sys, rotor_error *err)
+{
+    *p = sw->base;
+    *own = NULL;
+    *sys = sw->base_sys;
+    rotor_status st = sw->apply(sw->ctx, x, p, err);
+    if (st == ROTOR_OK && y)
+        st = sw->apply_y(sw->ctx_y, *y, p, err);
+    if (st != ROTOR_OK)
+        return st;
+    rotor_model_at_speed(&p->model, p->run.speed);
+    if (memcmp(&p->model, &sw->base.model, sizeof p->model) != 0) {
+        st = rotor_system_create(&p->model, own, err);
+        *sys = *own;
+    }
+    return st;
+}
+
 rotor_status sweep_campbell_at(const rotor_sweep *sw, double speed, rotor_campbell_mode *modes,
                                double *vecs, int *n_modes, rotor_error *err)
 {
     *n_modes = 0;
-    rotor_point p = sw->base;
-    rotor_status st = sw->apply(sw->ctx, speed, &p, err);
-    if (st != ROTOR_OK)
-        return st;
-    rotor_model_at_speed(&p.model, p.run.speed);
-    rotor_system *own = NULL;
-    const rotor_system *sys = sw->base_sys;
-    if (memcmp(&p.model, &sw->base.model, sizeof p.model) != 0) {
-        if ((st = rotor_system_create(&p.model, &own, err)) != ROTOR_OK)
-            return st;
-        sys = own;
-    }
-    st = rotor_campbell_point(sys, p.run.speed, &p.run.maneuver, sw->cfg.max_modes,
-                              campbell_max_zeta(sw), modes, vecs, n_modes, err);
+    rotor_point p;
+    rotor_system *own;
+    const rotor_system *sys;
+    rotor_status st = point_at(sw, speed, NULL, &p, &own, &sys, err);
+    if (st == ROTOR_OK)
+        st = rotor_campbell_point(sys, p.run.speed, &p.run.maneuver, sw->cfg.max_modes,
+                                  campbell_max_zeta(sw), modes, vecs, n_modes, err);
     rotor_system_free(own);
     return st;
 }
@@ -325,20 +340,14 @@ static rotor_status run_cell(rotor_sweep *sw, int i, const volatile int *cancel,
     rotor_point_result *r = &sw->res[i];
     result_free(r);
     memset(r, 0, sizeof *r);
-    rotor_point p = sw->base;
+    rotor_point p;
     rotor_error perr;
     memset(&perr, 0, sizeof perr);
-    rotor_system *own = NULL;
-    const rotor_system *sys = sw->base_sys;
-    rotor_status st = sw->apply(sw->ctx, sw->values[i % sw->nx], &p, &perr);
-    if (st == ROTOR_OK && sw->ny > 0)
-        st = sw->apply_y(sw->ctx_y, sw->values_y[i / sw->nx], &p, &perr);
-    /* bearings tabulated over speed: the model at this point's speed */
-    rotor_model_at_speed(&p.model, p.run.speed);
-    if (st == ROTOR_OK && memcmp(&p.model, &sw->base.model, sizeof p.model) != 0) {
-        st = rotor_system_create(&p.model, &own, &perr);
-        sys = own;
-    }
+    rotor_system *own;
+    const rotor_system *sys;
+    rotor_status st = point_at(sw, sw->values[i % sw->nx],
+                               sw->ny > 0 ? &sw->values_y[i / sw->nx] : NULL, &p, &own, &sys,
+                               &perr);
     if (st == ROTOR_OK) {
         if (sw->cfg.analysis == ROTOR_ANALYSIS_CAMPBELL) {
             int mm = sw->cfg.max_modes;
