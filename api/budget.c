@@ -20,6 +20,8 @@
  *                      measured 2.2e-10 at 1028 DOF)
  *   Campbell crossings as many Campbell speeds as fit in the uncancellable
  *                      cap (at most 512), expected 8 per branch and line
+ *   unbalance peaks    as many unbalance solves as fit in the uncancellable
+ *                      cap (at most 20000), expected 160 per node and line
  *   result             24 bytes per number written
  *
  * The stability analyses (docs/stability.md) carry tangent columns through
@@ -51,6 +53,8 @@
 #define CAMPBELL_S_PER_DOF3 7e-9
 #define UNBALANCE_S_PER_DOF3 5e-10      /* a complex LU per speed and line */
 #define CAMPBELL_REFINE_MAX 512         /* eigenproblems for refining crossings */
+#define UNBALANCE_PEAK_SOLVES_MAX 20000 /* linear solves for refining peaks */
+#define UNBALANCE_PEAK_SOLVES_PER_CURVE 160.0   /* four peaks of 40 solves */
 #define CAMPBELL_REFINE_PER_LINE (8.0 * API_CAMPBELL_MODES)   /* a root find per branch */
 #define TANGENT_S_PER_DOF2 1e-9         /* a tangent column through one step */
 #define CONT_PERIODS_PER_POINT 8.0
@@ -112,6 +116,23 @@ int api_campbell_refine_evals(const api_request *req)
                    (tabulated(&req->base.model) ? BUILD_S_BASE + BUILD_S_PER_DOF3 * dof * dof * dof
                                                 : 0);
     return (int)min2(floor(API_MAX_UNCANCELLABLE_S / trial), CAMPBELL_REFINE_MAX);
+}
+
+/* An unbalance response's peaks are refined after the sweep, in one piece
+ * that cannot be cancelled: one linear solve per trial speed (a system
+ * build too where the model changes with speed). */
+static double unbalance_solve_s(const api_request *req, double dof)
+{
+    return CAMPBELL_S_BASE + UNBALANCE_S_PER_DOF3 * dof * dof * dof +
+           (tabulated(&req->base.model) ? BUILD_S_BASE + BUILD_S_PER_DOF3 * dof * dof * dof : 0);
+}
+
+int api_unbalance_peak_solves(const api_request *req)
+{
+    double dof, ch;
+    model_size(&req->base.model, &dof, &ch);
+    return (int)min2(floor(API_MAX_UNCANCELLABLE_S / unbalance_solve_s(req, dof)),
+                     UNBALANCE_PEAK_SOLVES_MAX);
 }
 
 void api_budget_estimate(const api_request *req, api_budget *out)
@@ -204,9 +225,17 @@ void api_budget_estimate(const api_request *req, api_budget *out)
         /* one line per spin ratio: at most one per shaft */
         double lines = req->base.model.n_shafts > 0 ? req->base.model.n_shafts : 1;
         double per_speed = lines * (CAMPBELL_S_BASE + UNBALANCE_S_PER_DOF3 * dof * dof * dof);
-        out->cpu_s = build_s * (builds_per_point(req) ? points + 1 : 1) + points * per_speed;
+        /* the peaks' solves: expected UNBALANCE_PEAK_SOLVES_PER_CURVE per node
+         * and line, at most the budget */
+        double peaks = min2(api_unbalance_peak_solves(req),
+                            lines * req->n_out * UNBALANCE_PEAK_SOLVES_PER_CURVE) *
+                       unbalance_solve_s(req, dof);
+        out->cpu_s = build_s * (builds_per_point(req) ? points + 1 : 1) + points * per_speed +
+                     peaks;
         if (per_speed > out->uncancellable_s)
             out->uncancellable_s = per_speed;
+        if (peaks > out->uncancellable_s)
+            out->uncancellable_s = peaks;
         /* per node and line: x, y amplitude and phase, the ellipse's axes */
         numbers = points * (1 + lines * req->n_out * 8.0);
         break;

@@ -587,6 +587,47 @@ static table_status table_unbalance(FILE *f, const json_t *doc)
     return TABLE_OK;
 }
 
+/* unbalance_peaks: line, ratio, node, speed [rad/s], amplitude [m],
+ * half_power_low [rad/s], half_power_high [rad/s], amplification_factor,
+ * refined.  One row per resonance peak of a node on a line (empty where a
+ * half-power speed is outside the sweep). */
+static table_status table_unbalance_peaks(FILE *f, const json_t *doc)
+{
+    const json_t *u = json_object_get(doc, "unbalance_response");
+    if (!json_is_object(u))
+        return TABLE_ABSENT;
+    if (!f)
+        return TABLE_OK;
+    static const char *const cols[] = {"speed", "amplitude"};
+    fputs("line,ratio,node,speed [rad/s],amplitude [m],half_power_low [rad/s],"
+          "half_power_high [rad/s],amplification_factor,refined\n", f);
+    size_t l, k, i;
+    const json_t *line, *node, *pk;
+    json_array_foreach(array_member(u, "lines"), l, line) {
+        json_array_foreach(array_member(line, "nodes"), k, node) {
+            json_array_foreach(array_member(node, "peaks"), i, pk) {
+                put_text(f, str_member(line, "label"));
+                sep(f);
+                put_json(f, json_object_get(line, "ratio"));
+                sep(f);
+                put_text(f, str_member(node, "node"));
+                put_members(f, pk, cols, 2);
+                const json_t *hp = array_member(pk, "half_power");
+                sep(f);
+                put_json(f, json_array_get(hp, 0));
+                sep(f);
+                put_json(f, json_array_get(hp, 1));
+                sep(f);
+                put_json(f, json_object_get(pk, "amplification_factor"));
+                sep(f);
+                put_json(f, json_object_get(pk, "refined"));
+                eol(f);
+            }
+        }
+    }
+    return TABLE_OK;
+}
+
 /* ---- stability (docs/stability.md) ----------------------------------------- */
 
 /* The continuation's branches: the primary one, then the doubled one when
@@ -824,6 +865,7 @@ static const struct {
     {"failures", table_failures}, {"continuation", table_continuation},
     {"bifurcation_points", table_bifurcation_points}, {"multipliers", table_multipliers},
     {"lyapunov", table_lyapunov}, {"unbalance_response", table_unbalance},
+    {"unbalance_peaks", table_unbalance_peaks},
 };
 #define N_TABLES (sizeof tables / sizeof tables[0])
 

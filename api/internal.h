@@ -244,6 +244,9 @@ void api_budget_check(const api_request *req, api_errors *e);
 /* Eigenproblems a Campbell request's crossings may be refined with (core's
  * rotor_sweep_config.refine_evals): as many as fit in the uncancellable cap. */
 int api_campbell_refine_evals(const api_request *req);
+/* The solves an unbalance response's peaks may be refined with, in all
+ * (rotor_unbalance_peaks): what fits in the uncancellable cap. */
+int api_unbalance_peak_solves(const api_request *req);
 
 /* ---- hash (hash.c) ------------------------------------------------------ */
 

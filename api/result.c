@@ -969,6 +969,38 @@ done:
     rotor_campbell_free(&c);
 }
 
+/* A node's resonance peaks on line l (rotor_unbalance_peaks): speed,
+ * amplitude (the major semi-axis), the half-power speeds and the
+ * amplification factor, null where the sweep does not reach them. */
+static void put_peaks(builder *b, json_t *node, const rotor_sweep *sw, int l, int k, int *solves)
+{
+    rotor_unbalance_peak *pk = NULL;
+    int np = 0;
+    rotor_error err;
+    if (rotor_unbalance_peaks(sw, l, k, solves, &pk, &np, &err) != ROTOR_OK) {
+        b->bad = 1;
+        return;
+    }
+    json_t *arr = new_array(b);
+    set(b, node, "peaks", arr);
+    for (int i = 0; i < np && !b->bad; i++) {
+        json_t *p = new_object(b), *hp = new_array(b);
+        append(b, arr, p);
+        if (!p || !hp) {
+            json_decref(hp);
+            break;
+        }
+        set(b, p, "speed", num(b, pk[i].speed, "unbalance_response.peaks"));
+        set(b, p, "amplitude", num(b, pk[i].amplitude, "unbalance_response.peaks"));
+        append(b, hp, num_or_null(b, pk[i].half_power[0], "unbalance_response.peaks"));
+        append(b, hp, num_or_null(b, pk[i].half_power[1], "unbalance_response.peaks"));
+        set(b, p, "half_power", hp);
+        set(b, p, "amplification_factor", num_or_null(b, pk[i].af, "unbalance_response.peaks"));
+        set(b, p, "refined", json_boolean(pk[i].refined));
+    }
+    free(pk);
+}
+
 /* The linear unbalance response: per excitation line (a spin ratio of the
  * unbalanced shafts) and output node, the amplitude and phase of x and y
  * (x(t) = amp cos(w t + phase), w = ratio x speed), the orbit ellipse's
@@ -996,6 +1028,8 @@ static void unbalance_section(builder *b, json_t *doc, const api_job *job, json_
         append(b, speeds, num(b, rotor_sweep_value(sw, i), "unbalance_response.speeds"));
     static const char *const keys[7] = {"x_amp", "x_phase", "y_amp", "y_phase",
                                         "major", "minor", "whirl_index"};
+    /* the peaks' solves, shared by every node and line */
+    int solves = api_unbalance_peak_solves(&job->req);
     for (int l = 0; l < nl && !b->bad; l++) {
         json_t *lo = new_object(b), *sh = new_array(b), *nodes = new_array(b);
         append(b, lines, lo);
@@ -1050,6 +1084,7 @@ static void unbalance_section(builder *b, json_t *doc, const api_job *job, json_
                 for (int c = 0; c < 7; c++)
                     append(b, col[c], num_or_null(b, v[c], "unbalance_response.lines"));
             }
+            put_peaks(b, no, sw, l, k, &solves);
         }
     }
     append_failures(b, failures, sw);

@@ -32,8 +32,8 @@ static void usage(void)
                     "REQ.json and RESULT.json may be - for stdin.  --csv writes one table of\n"
                     "the result as CSV (T: orbit, spectrum, peaks, poincare, rub, bearings,\n"
                     "bifurcation, waterfall, campbell, regime_map, sfd, failures, continuation,\n"
-                    "bifurcation_points, multipliers, lyapunov, unbalance_response; default\n"
-                    "the analysis's main table).\n");
+                    "bifurcation_points, multipliers, lyapunov, unbalance_response,\n"
+                    "unbalance_peaks; default the analysis's main table).\n");
 }
 
 static double now_s(void)

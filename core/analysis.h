@@ -253,6 +253,33 @@ int rotor_sweep_count(const rotor_sweep *sw);
  * the model), for the model summary of the result. */
 const rotor_system *rotor_sweep_system(const rotor_sweep *sw);
 
+/* ---- resonance peaks of a finished unbalance-response sweep ----------------- */
+
+/* The major semi-axis of the orbit ellipse of phasors {x re, x im, y re,
+ * y im} [m]. */
+double rotor_orbit_major(const double ph[4]);
+
+typedef struct rotor_unbalance_peak {
+    double speed;          /* reference speed of the local maximum [rad/s] */
+    double amplitude;      /* the orbit's major semi-axis there [m] */
+    double half_power[2];  /* the nearest speeds below and above where it is
+                              amplitude / sqrt 2 (NAN: not within the sweep, or
+                              beyond a larger peak) [rad/s] */
+    double af;             /* amplification factor speed / (half_power[1] -
+                              half_power[0]), API 684's (NAN without both) */
+    int refined;           /* 1: speed by Brent's method and the half-power
+                              speeds by root finds on solves between the sweep's
+                              speeds; 0: grid maximum and linear interpolation */
+} rotor_unbalance_peak;
+
+/* The peaks of output node `node`'s major semi-axis on line `line` (the
+ * order of rotor_unbalance_ratios) over a finished unbalance sweep: each
+ * local maximum of the sweep's values (interior, at least 1e-3 of the
+ * largest), refined while *solves (NULL: none) has solves left, each one
+ * more speed's linear solve (decremented).  Allocates *out (free()). */
+rotor_status rotor_unbalance_peaks(const rotor_sweep *sw, int line, int node, int *solves,
+                                   rotor_unbalance_peak **out, int *n_out, rotor_error *err);
+
 /* ---- Campbell tracking over a finished campbell sweep ---------------------- */
 
 typedef struct rotor_crossing {

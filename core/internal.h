@@ -227,6 +227,16 @@ double system_disk_ratio(const rotor_system *sys, int d);
 rotor_status unbalance_point(const rotor_system *sys, const rotor_run *run,
                              rotor_point_result *r, rotor_error *err);
 
+/* The phasors at output node `node` of run, on the line of spin ratio
+ * `ratio` only: {x re, x im, y re, y im} [m]. */
+rotor_status unbalance_phasor(const rotor_system *sys, const rotor_run *run, double ratio,
+                              int node, double ph[4], rotor_error *err);
+/* One more speed of an unbalance-response sweep (not one of its values):
+ * output node `node`'s phasors on line `line`; what rotor_unbalance_peaks
+ * refines a peak with. */
+rotor_status sweep_unbalance_at(const rotor_sweep *sw, double speed, int line, int node,
+                                double ph[4], rotor_error *err);
+
 /* ---- Campbell sweeps (core/sweep.c) ---------------------------------------- */
 
 /* The roots of a Campbell sweep's linearised system at one more speed (not

@@ -6,7 +6,9 @@
 #include "core/internal.h"
 
 #include <complex.h>
+#include <float.h>
 #include <lapacke.h>
+#include <math.h>
 #include <stdlib.h>
 
 int rotor_unbalance_ratios(const rotor_model *m, double ratios[ROTOR_MAX_SHAFTS])
@@ -142,4 +144,253 @@ done:
     free(Xr);
     free(Xi);
     return st;
+}
+
+rotor_status unbalance_phasor(const rotor_system *sys, const rotor_run *run, double ratio,
+                              int node, double ph[4], rotor_error *err)
+{
+    int n = sys->n;
+    double *Xr = malloc(sizeof(double) * (size_t)n), *Xi = malloc(sizeof(double) * (size_t)n);
+    unbalance_work w = {0};
+    rotor_status st = ROTOR_OK;
+    if (!Xr || !Xi)
+        st = rotor_fail(err, ROTOR_ENOMEM, "unbalance_phasor", "out of memory");
+    if (st == ROTOR_OK)
+        st = work_make(sys, &run->maneuver, run->speed, &w, err);
+    if (st == ROTOR_OK)
+        st = unbalance_solve(sys, w.K, w.D, run->speed, ratio, w.A, w.F, w.ipiv, Xr, Xi, err);
+    if (st == ROTOR_OK) {
+        int o = run->out_dof[node];
+        ph[0] = Xr[o];
+        ph[1] = Xi[o];
+        ph[2] = Xr[o + 1];
+        ph[3] = Xi[o + 1];
+    }
+    work_free(&w);
+    free(Xr);
+    free(Xi);
+    return st;
+}
+
+double rotor_orbit_major(const double ph[4])
+{
+    double complex X = ph[0] + I * ph[1], Y = ph[2] + I * ph[3];
+    /* x + iy = (X + iY)/2 e^{iwt} + conj(X - iY)/2 e^{-iwt} */
+    return (cabs(X + I * Y) + cabs(X - I * Y)) / 2;
+}
+
+/* ---- resonance peaks (docs/model.md s10) ------------------------------------
+ * The major semi-axis A(W) of a node's orbit on one line, at the sweep's
+ * speeds from its results and at any other speed by one more solve
+ * (sweep_unbalance_at) while the budget of solves lasts. */
+
+typedef struct peak_curve {
+    const rotor_sweep *sw;
+    int line, node;
+    int *left;             /* solves left to the caller, shared by all curves */
+    int failed;            /* a solve failed or the budget ran out */
+} peak_curve;
+
+static double grid_major(const rotor_sweep *sw, int i, int line, int node)
+{
+    const rotor_point_result *r = rotor_sweep_result(sw, i);
+    if (r->status != ROTOR_OK || line >= r->n_lines || node >= r->n_nodes)
+        return NAN;
+    return rotor_orbit_major(r->phasors + 4 * ((size_t)line * r->n_nodes + node));
+}
+
+static double curve_at(peak_curve *c, double W)
+{
+    if (c->failed || *c->left <= 0) {
+        c->failed = 1;
+        return NAN;
+    }
+    --*c->left;
+    double ph[4];
+    if (sweep_unbalance_at(c->sw, W, c->line, c->node, ph, NULL) != ROTOR_OK) {
+        c->failed = 1;
+        return NAN;
+    }
+    return rotor_orbit_major(ph);
+}
+
+/* The largest A in [a, b] by Brent's method (golden section and parabolic
+ * steps, R. P. Brent, Algorithms for Minimization without Derivatives,
+ * 1973, ch. 5), to sqrt(eps) of the speed: a peak is flat to second order,
+ * so A there is exact to rounding.  0 with *W, *A; -1 when a solve failed. */
+static int brent_max(peak_curve *c, double a, double b, double *W, double *A)
+{
+    const double g = 0.5 * (3 - sqrt(5.0)), eps = sqrt(DBL_EPSILON);
+    double x = a + g * (b - a), w = x, v = x, d = 0, e = 0;
+    double fx = -curve_at(c, x), fw = fx, fv = fx;
+    for (int it = 0; it < 100 && !c->failed; it++) {
+        double m = 0.5 * (a + b), tol = eps * fabs(x) + 1e-300, t2 = 2 * tol;
+        if (fabs(x - m) <= t2 - 0.5 * (b - a))
+            break;
+        double p = 0, q = 0, r = 0;
+        if (fabs(e) > tol) {
+            r = (x - w) * (fx - fv);
+            q = (x - v) * (fx - fw);
+            p = (x - v) * q - (x - w) * r;
+            q = 2 * (q - r);
+            if (q > 0)
+                p = -p;
+            else
+                q = -q;
+            r = e;
+            e = d;
+        }
+        if (fabs(p) < fabs(0.5 * q * r) && p > q * (a - x) && p < q * (b - x)) {
+            d = p / q;                       /* a parabolic step */
+            double u = x + d;
+            if (u - a < t2 || b - u < t2)
+                d = x < m ? tol : -tol;
+        } else {
+            e = x < m ? b - x : a - x;       /* a golden-section step */
+            d = g * e;
+        }
+        double u = x + (fabs(d) >= tol ? d : d > 0 ? tol : -tol);
+        double fu = -curve_at(c, u);
+        if (c->failed)
+            break;
+        if (fu <= fx) {
+            if (u < x)
+                b = x;
+            else
+                a = x;
+            v = w, fv = fw, w = x, fw = fx, x = u, fx = fu;
+        } else {
+            if (u < x)
+                a = u;
+            else
+                b = u;
+            if (fu <= fw || w == x)
+                v = w, fv = fw, w = u, fw = fu;
+            else if (fu <= fv || v == x || v == w)
+                v = u, fv = fu;
+        }
+    }
+    if (c->failed)
+        return -1;
+    *W = x;
+    *A = -fx;
+    return 0;
+}
+
+/* The speed in [lo, hi] where A = T, with A(lo) - T and A(hi) - T of
+ * opposite signs (given as glo, ghi): regula falsi, Illinois. */
+static int half_power_root(peak_curve *c, double lo, double glo, double hi, double ghi,
+                           double T, double *W)
+{
+    for (int it = 0; it < 100; it++) {
+        double x = hi - ghi * (hi - lo) / (ghi - glo);
+        if (!(x > fmin(lo, hi) && x < fmax(lo, hi)))
+            x = 0.5 * (lo + hi);
+        double gx = curve_at(c, x) - T;
+        if (c->failed)
+            return -1;
+        if (fabs(gx) <= 1e-13 * T || fabs(hi - lo) <= 4 * DBL_EPSILON * fabs(x)) {
+            *W = x;
+            return 0;
+        }
+        if ((gx < 0) != (ghi < 0)) {
+            lo = hi;
+            glo = ghi;
+        } else {
+            glo /= 2;
+        }
+        hi = x;
+        ghi = gx;
+    }
+    *W = hi;
+    return 0;
+}
+
+/* One side of peak i (step -1: below in index, +1: above): the grid index
+ * j nearest i where A falls under T, or -1 when the sweep ends, a speed
+ * failed or A rises above the peak's A first (the band merges into a
+ * larger peak). */
+static int half_power_bracket(const double *A, int n, int i, int step, double T, double Apk)
+{
+    for (int j = i + step; j >= 0 && j < n; j += step) {
+        if (isnan(A[j]) || A[j] > Apk)
+            return -1;
+        if (A[j] < T)
+            return j;
+    }
+    return -1;
+}
+
+rotor_status rotor_unbalance_peaks(const rotor_sweep *sw, int line, int node, int *solves,
+                                   rotor_unbalance_peak **out, int *n_out, rotor_error *err)
+{
+    *out = NULL;
+    *n_out = 0;
+    int n = rotor_sweep_count(sw);
+    double *A = malloc(sizeof(double) * (size_t)(n > 0 ? n : 1)), top = 0;
+    double *V = malloc(sizeof(double) * (size_t)(n > 0 ? n : 1));
+    rotor_unbalance_peak *pk = malloc(sizeof *pk * (size_t)(n > 0 ? n : 1));
+    if (!A || !V || !pk) {
+        free(A);
+        free(V);
+        free(pk);
+        return rotor_fail(err, ROTOR_ENOMEM, "rotor_unbalance_peaks", "out of memory");
+    }
+    for (int i = 0; i < n; i++) {
+        A[i] = grid_major(sw, i, line, node);
+        V[i] = rotor_sweep_value(sw, i);
+        if (A[i] > top)
+            top = A[i];
+    }
+    int np = 0;
+    int zero = 0;
+    for (int i = 1; i + 1 < n; i++) {
+        /* a local maximum of the grid (a plateau counts at its first
+         * point), at least 1e-3 of the curve's largest */
+        if (!(A[i] > A[i - 1] && A[i] >= A[i + 1] && A[i] >= 1e-3 * top))
+            continue;
+        rotor_unbalance_peak *p = &pk[np++];
+        peak_curve c = {.sw = sw, .line = line, .node = node, .left = solves ? solves : &zero};
+        p->speed = V[i];
+        p->amplitude = A[i];
+        p->refined = 0;
+        double lo = fmin(V[i - 1], V[i + 1]), hi = fmax(V[i - 1], V[i + 1]), W, Am;
+        if (brent_max(&c, lo, hi, &W, &Am) == 0 && Am >= A[i]) {
+            p->speed = W;
+            p->amplitude = Am;
+            p->refined = 1;
+        } else if (!c.failed) {
+            p->refined = 1;   /* the grid point is the largest solve seen */
+        }
+        double T = p->amplitude / sqrt(2.0);
+        for (int side = 0; side < 2; side++) {
+            int step = side == 0 ? -1 : 1;
+            /* the half-power speeds are reported low, high */
+            int slot = (V[n - 1] >= V[0]) == (side == 1) ? 1 : 0;
+            p->half_power[slot] = NAN;
+            int j = half_power_bracket(A, n, i, step, T, p->amplitude);
+            if (j < 0)
+                continue;
+            /* between grid point j (below T) and its neighbour towards the
+             * peak, or the refined peak itself when that is the peak's */
+            double Wa = V[j], Wb = j - step == i ? p->speed : V[j - step];
+            double Ab = j - step == i ? p->amplitude : A[j - step];
+            double Wr;
+            if (p->refined && !c.failed &&
+                half_power_root(&c, Wa, A[j] - T, Wb, Ab - T, T, &Wr) == 0) {
+                p->half_power[slot] = Wr;
+            } else {
+                p->refined = 0;
+                p->half_power[slot] = Wa + (T - A[j]) * (Wb - Wa) / (Ab - A[j]);
+            }
+        }
+        p->af = isnan(p->half_power[0]) || isnan(p->half_power[1])
+                    ? NAN
+                    : p->speed / (p->half_power[1] - p->half_power[0]);
+    }
+    free(A);
+    free(V);
+    *out = pk;
+    *n_out = np;
+    return ROTOR_OK;
 }

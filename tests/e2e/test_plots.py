@@ -140,7 +140,8 @@ def test_to_dataframe_equals_the_daemons_csv():
                          ("PERIODIC", [None, "poincare"]),
                          ("CONTINUATION", [None, "bifurcation_points", "multipliers"]),
                          ("EXPONENTS", ["lyapunov"]), ("BIF_EXPONENTS", ["lyapunov"]),
-                         ("UNBALANCE", [None, "unbalance_response", "failures"])):
+                         ("UNBALANCE", [None, "unbalance_response", "unbalance_peaks",
+                                        "failures"])):
         r = result(name)
         for t in tables:
             same_frame(r.to_dataframe(t), c.result_csv(job_id(name), t), (name, t))
@@ -199,7 +200,7 @@ def test_unbalance_response_table():
     r = result("UNBALANCE")
     check(r.analysis == "unbalance_response" and r.default_table() == "unbalance_response" and
           r.param == "speed", (r.analysis, r.default_table()))
-    check(r.tables() == ["failures", "unbalance_response"], r.tables())
+    check(r.tables() == ["failures", "unbalance_response", "unbalance_peaks"], r.tables())
     t = r.table()
     check(list(t) == UNBALANCE_HEADER, list(t))
     check(t["node"] == ["disk1"] * 3 + ["bearing1"] * 3 and t["line"] == ["1x"] * 6, t["node"])

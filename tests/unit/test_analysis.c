@@ -491,6 +491,95 @@ static void test_critical_speed_matches_response_peak(void **state)
     rotor_sweep_free(sw);
 }
 
+static rotor_sweep *unbalance_sweep(const rotor_model *m, double from, double to, int n)
+{
+    rotor_point base;
+    base.model = *m;
+    rotor_system *s = make(m);
+    rotor_run_defaults(s, 1000, &base.run);
+    rotor_system_free(s);
+    double *v = malloc(sizeof *v * n);
+    for (int i = 0; i < n; i++)
+        v[i] = from + (to - from) * i / (n - 1);
+    rotor_sweep_config cfg = {.analysis = ROTOR_ANALYSIS_UNBALANCE};
+    rotor_sweep *sw;
+    rotor_error err;
+    assert_int_equal(rotor_sweep_create(&cfg, &base, v, n, set_speed, NULL, &sw, &err), ROTOR_OK);
+    for (int i = 0; i < n; i++)
+        assert_int_equal(rotor_sweep_run_task(sw, i, NULL, &err), ROTOR_OK);
+    free(v);
+    return sw;
+}
+
+/* The first output node's major semi-axis at W, solved on its own. */
+static double major_at(const rotor_system *s, double W)
+{
+    int n = s->n, o = rotor_dof_node(s, 0, 2);
+    double *Xr = malloc(sizeof *Xr * n), *Xi = malloc(sizeof *Xi * n);
+    rotor_error err;
+    assert_int_equal(rotor_unbalance_response(s, NULL, W, 1, Xr, Xi, &err), ROTOR_OK);
+    double ph[4] = {Xr[o], Xi[o], Xr[o + 1], Xi[o + 1]};
+    free(Xr);
+    free(Xi);
+    return rotor_orbit_major(ph);
+}
+
+/* Test 5d: an unbalance response's peaks (rotor_unbalance_peaks) on a
+ * damped linear-bearing rotor: refined, the peak is above the response
+ * 1e-6 to either side and the half-power speeds are where the response is
+ * the peak's / sqrt 2 (solved here on their own); without solves the peak
+ * is the grid's maximum and the half-power speeds are interpolated; a
+ * budget that runs out mid-peak leaves it unrefined and the budget at 0. */
+static void test_unbalance_peaks_refined_and_not(void **state)
+{
+    (void)state;
+    rotor_model m;
+    linear_rotor(&m);
+    for (int b = 0; b < 2; b++)
+        m.bearings[b].cxx = m.bearings[b].cyy = 2e3;
+    m.disks[0].e = 1e-5;
+    rotor_system *s = make(&m);
+    rotor_sweep *sw = unbalance_sweep(&m, 100, 1500, 29);
+    rotor_unbalance_peak *pk, *gp, *tp;
+    int np, ng, nt, solves = 20000, few = 5;
+    rotor_error err;
+    assert_int_equal(rotor_unbalance_peaks(sw, 0, 0, &solves, &pk, &np, &err), ROTOR_OK);
+    assert_int_equal(rotor_unbalance_peaks(sw, 0, 0, NULL, &gp, &ng, &err), ROTOR_OK);
+    assert_int_equal(rotor_unbalance_peaks(sw, 0, 0, &few, &tp, &nt, &err), ROTOR_OK);
+    assert_true(np >= 1);
+    assert_int_equal(ng, np);
+    assert_int_equal(nt, np);
+    const rotor_unbalance_peak *p = &pk[0];
+    assert_true(p->refined);
+    double T = p->amplitude / sqrt(2), d = 1e-6 * p->speed;
+    double hp = fmax(fabs(major_at(s, p->half_power[0]) / T - 1),
+                     fabs(major_at(s, p->half_power[1]) / T - 1));
+    double lo = major_at(s, p->speed - d), hi = major_at(s, p->speed + d);
+    print_message("measured: peak %.6f rad/s (grid %.1f), AF %.4f (grid %.4f); response at the "
+                  "half-power speeds / (peak / sqrt 2) - 1: %.1e; %d solves for %d peaks\n",
+                  p->speed, gp[0].speed, p->af, gp[0].af, hp, 20000 - solves, np);
+    if (!(hp <= 1e-12))
+        fail_msg("half-power speeds off by %.3g", hp);
+    assert_true(p->amplitude > lo && p->amplitude > hi);
+    assert_true(p->af > 1 && fabs(p->af - p->speed / (p->half_power[1] - p->half_power[0])) == 0);
+    /* without solves: the grid's maximum, linear half-power speeds */
+    assert_false(gp[0].refined);
+    double step = 50, k = (gp[0].speed - 100) / step;
+    assert_true(fabs(k - round(k)) < 1e-12);
+    assert_true(fabs(gp[0].speed - p->speed) < step);
+    assert_true(fabs(gp[0].half_power[0] - p->half_power[0]) > 1e-6 * p->speed);
+    assert_true(isfinite(gp[0].af));
+    /* a budget of 5: the first peak's Brent search runs out */
+    assert_false(tp[0].refined);
+    assert_int_equal(few, 0);
+    assert_true(tp[0].speed == gp[0].speed && tp[0].half_power[0] == gp[0].half_power[0]);
+    free(pk);
+    free(gp);
+    free(tp);
+    rotor_sweep_free(sw);
+    rotor_system_free(s);
+}
+
 typedef struct worker_arg {
     rotor_sweep *sw;
     int first, stride;
@@ -850,6 +939,7 @@ int main(void)
         cmocka_unit_test(test_cross_coupled_bearing_whirl_and_threshold),
         cmocka_unit_test(test_critical_speed_matches_response_peak),
         cmocka_unit_test(test_campbell_crossings_are_roots),
+        cmocka_unit_test(test_unbalance_peaks_refined_and_not),
         cmocka_unit_test(test_sweep_threads_bitwise_equal),
         cmocka_unit_test(test_continuation_carries_the_state),
         cmocka_unit_test(test_auto_protocol_period_1_early),

@@ -227,7 +227,9 @@ def summarise(result):
     Poincare samples by core's rule, rotorclient.regime), each rubbing
     disk's contact fraction and peak normal force, and for sweeps the
     regimes, failed points and critical speeds; for an unbalance response
-    the first node's largest semi-major axis and its speed."""
+    the first node's largest semi-major axis and its speed, and its
+    resonance peaks' speeds and amplification factors ("-" where a
+    half-power speed is outside the sweep)."""
     row = {}
     orbit = result.get("orbit") or []
     if orbit:
@@ -285,6 +287,12 @@ def summarise(result):
         if peak:
             row["node"] = e.get("node")
             row["major_max [m]"], row["major_max_speed [rad/s]"] = peak
+        peaks = e.get("peaks") or []
+        if peaks:   # its resonances, with API 684's amplification factors
+            row["peak_speeds [rad/s]"] = " ".join("%.1f" % p["speed"] for p in peaks)
+            row["amplification_factors"] = " ".join(
+                "-" if p.get("amplification_factor") is None else
+                "%.2f" % p["amplification_factor"] for p in peaks)
     row["wall [s]"] = (result.get("stats") or {}).get("wall_s")
     return row
 

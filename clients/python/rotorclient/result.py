@@ -44,7 +44,7 @@ PARAM_UNITS = {"speed": "rad/s", "maneuver.v": "m/s", "v": "m/s", "m": "kg", "Id
                "cx": "N s/m", "cy": "N s/m", "z": "m", "p_cav": "Pa"}
 TABLES = ("orbit", "spectrum", "peaks", "poincare", "rub", "bearings", "bifurcation", "waterfall",
           "campbell", "regime_map", "sfd", "failures", "continuation", "bifurcation_points",
-          "multipliers", "lyapunov", "unbalance_response")
+          "multipliers", "lyapunov", "unbalance_response", "unbalance_peaks")
 SWEEPS = ("bifurcation", "waterfall", "campbell", "regime_map", "unbalance_response")
 # the sections whose failures are failed sweep points (r.sweep)
 SWEEP_SECTIONS = ("bifurcation", "waterfall", "campbell", "unbalance_response")
@@ -362,6 +362,19 @@ class Result(dict):
                 for i, s in enumerate(speeds)]
         return ["line", "ratio", "node", "speed [rad/s]", "x_amp [m]", "x_phase [rad]",
                 "y_amp [m]", "y_phase [rad]", "major [m]", "minor [m]", "whirl_index"], rows
+
+    def _rows_unbalance_peaks(self):
+        u = self.get("unbalance_response")
+        if not isinstance(u, dict):
+            return None
+        rows = [(ln.get("label"), ln.get("ratio"), e.get("node"), p.get("speed"),
+                 p.get("amplitude")) + tuple(_at(p.get("half_power"), i) for i in (0, 1)) +
+                (p.get("amplification_factor"), p.get("refined"))
+                for ln in u.get("lines") or [] for e in ln.get("nodes") or []
+                for p in e.get("peaks") or []]
+        return ["line", "ratio", "node", "speed [rad/s]", "amplitude [m]",
+                "half_power_low [rad/s]", "half_power_high [rad/s]", "amplification_factor",
+                "refined"], rows
 
     def _rows_failures(self):
         sec = next((self[k] for k in SWEEPS if isinstance(self.get(k), dict)), None)

@@ -1,0 +1,201 @@
+"""The resonance peaks of an unbalance response (docs/model.md s10,
+docs/api.md): per node and line, each local maximum of the orbit's major
+semi-axis over the sweep, refined between the sweep's speeds (Brent's
+method), its half-power speeds (root finds) and the amplification factor
+speed / (upper - lower half-power speed), API 684's.
+
+Checked through build/rotor run:
+- a Jeffcott rotor (a disk at the middle of a stiff, light shaft on two
+  equal damped linear bearings) against the single-DOF formulas: the peak
+  of m e W^2 / |K - M W^2 + i C W| at W = wn / sqrt(1 - 2 zeta^2), its
+  height m e / (M 2 zeta sqrt(1 - zeta^2)), and the half-power speeds from
+  the quadratic in (W / wn)^2; on a 10 rad/s grid, whose own maximum is
+  3e-3 off;
+- the reported speeds are what they say of the response itself: the major
+  semi-axis at the half-power speeds is the peak's / sqrt 2 to 1e-12, and
+  the peak is above the response a part in a million to either side
+  (on a steel shaft);
+- anisotropic bearings (kxx != kyy): two peaks, at the two single-DOF
+  resonances of x and y, of the ellipse's major semi-axis computed here
+  from the two single-DOF phasors;
+- a half-power speed outside the sweep is null, and so is the factor; a
+  sweep downwards gives the same peaks;
+- the CSV table unbalance_peaks holds the document's numbers.
+
+Stdlib only; prints "N passed, N failed" last.
+"""
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
+from harness import ROTOR, check, run as run_tests  # noqa: E402
+
+E, RHO, R, L = 2.1e14, 1.0, 0.05, 0.5   # a shaft 1000x steel's stiffness, nearly massless
+MD, ECC, C = 20.0, 1e-4, 600.0
+
+
+def rotor_run(req):
+    with tempfile.TemporaryDirectory() as d:
+        src, out = os.path.join(d, "req.json"), os.path.join(d, "out.json")
+        with open(src, "w") as f:
+            json.dump(req, f)
+        p = subprocess.run([ROTOR, "run", src, "-o", out], capture_output=True, timeout=120)
+        check(p.returncode == 0, p.stderr.decode())
+        with open(out) as f:
+            return json.load(f)
+
+
+def request(kx, ky, sweep, E=E):
+    els = [{"L": L / 2, "R": R}] * 2
+    brg = {"type": "linear", "kxx": kx, "kyy": ky, "cxx": C, "cyy": C}
+    return {"analysis": "unbalance_response", "preset": "none",
+            "model": {"shaft": {"E": E, "rho": RHO, "elements": els},
+                      "disks": {"d": {"node": 2, "m": MD, "Id": 0.1, "Ip": 0.2, "e": ECC}},
+                      "bearings": {"b1": dict(brg, node=1), "b2": dict(brg, node=3)},
+                      "damping": {"alpha": 0, "beta": 0}, "g": 0},
+            "output": {"nodes": ["d"]}, "sweep": sweep}
+
+
+def node(doc):
+    return doc["unbalance_response"]["lines"][0]["nodes"][0]
+
+
+MASS = MD + RHO * math.pi * R * R * L   # the rigid translation carries the whole shaft
+
+
+def single_dof(k):
+    """wn, zeta, peak speed, peak amplitude, half-power speeds of the
+    translation on bearings of total stiffness 2k and damping 2C."""
+    K, Ct = 2 * k, 2 * C
+    wn, z = math.sqrt(K / MASS), Ct / (2 * math.sqrt(K * MASS))
+    a, b = 8 * z * z * (1 - z * z) - 1, 2 - 4 * z * z
+    us = sorted((-b + s * math.sqrt(b * b + 4 * a)) / (2 * a) for s in (1, -1))
+    return (wn, z, wn / math.sqrt(1 - 2 * z * z), MD * ECC / MASS / (2 * z * math.sqrt(1 - z * z)),
+            [wn * math.sqrt(u) for u in us])
+
+
+def test_jeffcott_peak_is_the_single_dof_one():
+    wn, z, wp, ap, hp = single_dof(1e6)
+    doc = rotor_run(request(1e6, 1e6, {"param": "speed", "from": 100, "to": 600, "step": 10}))
+    pk = node(doc)["peaks"]
+    check(len(pk) == 1, pk)
+    p = pk[0]
+    af = wp / (hp[1] - hp[0])
+    err = max(abs(p["speed"] / wp - 1), abs(p["amplitude"] / ap - 1),
+              abs(p["half_power"][0] / hp[0] - 1), abs(p["half_power"][1] / hp[1] - 1),
+              abs(p["amplification_factor"] / af - 1))
+    # the grid's own maximum, for scale
+    nd = node(doc)
+    grid = doc["unbalance_response"]["speeds"][max(range(len(nd["major"])),
+                                                   key=lambda i: nd["major"][i])]
+    print("measured: zeta %.4f, peak %.6f rad/s (single DOF %.6f, grid %.0f), AF %.6f (%.6f); "
+          "largest relative difference %.1e" % (z, p["speed"], wp, grid, p["amplification_factor"],
+                                                af, err))
+    check(p["refined"] is True, p)
+    # the shaft's flexibility (2k / (48 E I / L^3) = 5e-6) is the model's difference
+    check(err <= 1e-5, err)
+    check(abs(grid / wp - 1) > 1e-3, grid)
+
+
+def test_reported_speeds_are_what_they_say():
+    # a steel shaft: the stiff one's response is smooth only to 1e-10 (its
+    # dynamic stiffness has a condition number of 1e7)
+    st = {"param": "speed", "from": 100, "to": 600, "step": 10}
+    doc = rotor_run(request(1e6, 1e6, st, E=2.1e11))
+    p = node(doc)["peaks"][0]
+    w, d = p["speed"], 1e-6 * p["speed"]
+    at = rotor_run(request(1e6, 1e6, {"param": "speed",
+                                      "values": [p["half_power"][0], w - d, w, w + d,
+                                                 p["half_power"][1]]}, E=2.1e11))
+    m = node(at)["major"]
+    T = p["amplitude"] / math.sqrt(2)
+    hp_err = max(abs(m[0] / T - 1), abs(m[4] / T - 1))
+    print("measured: major at the half-power speeds / (peak / sqrt 2) - 1: %.1e; peak above "
+          "its neighbours at 1e-6 by %.1e, %.1e (relative)"
+          % (hp_err, 1 - m[1] / m[2], 1 - m[3] / m[2]))
+    check(hp_err <= 1e-12, hp_err)
+    check(abs(m[2] / p["amplitude"] - 1) <= 1e-14, (m[2], p["amplitude"]))
+    check(m[2] > m[1] and m[2] > m[3], m)
+
+
+def major(kx, ky, w):
+    """The ellipse's major semi-axis of single-DOF phasors X, Y (the y
+    unbalance force lags x by a quarter turn)."""
+    f = MD * ECC * w * w
+    X = f / complex(2 * kx - MASS * w * w, 2 * C * w)
+    Y = -1j * f / complex(2 * ky - MASS * w * w, 2 * C * w)
+    return (abs(X + 1j * Y) + abs(X - 1j * Y)) / 2
+
+
+def golden_max(f, a, b):
+    g = (math.sqrt(5) - 1) / 2
+    c, d = b - g * (b - a), a + g * (b - a)
+    while b - a > 1e-9 * b:
+        if f(c) > f(d):
+            b, d = d, c
+            c = b - g * (b - a)
+        else:
+            a, c = c, d
+            d = a + g * (b - a)
+    return (a + b) / 2
+
+
+def test_anisotropic_bearings_split_the_peak():
+    kx, ky = 1e6, 2e6
+    doc = rotor_run(request(kx, ky, {"param": "speed", "from": 100, "to": 800, "step": 10}))
+    pk = node(doc)["peaks"]
+    check(len(pk) == 2, pk)
+    want = [golden_max(lambda w: major(kx, ky, w), lo, hi) for lo, hi in ((250, 380), (380, 560))]
+    err = max(abs(p["speed"] / w - 1) for p, w in zip(pk, want))
+    aerr = max(abs(p["amplitude"] / major(kx, ky, w) - 1) for p, w in zip(pk, want))
+    print("measured: peaks %.4f, %.4f rad/s against %.4f, %.4f (single-DOF x and y); "
+          "speeds %.1e, amplitudes %.1e relative" % (pk[0]["speed"], pk[1]["speed"], want[0],
+                                                     want[1], err, aerr))
+    # the shaft's flexibility: 2 ky / (48 E I / L^3) = 1e-5
+    check(err <= 1e-5 and aerr <= 3e-5, (err, aerr))
+
+
+def test_half_power_outside_the_sweep_is_null():
+    doc = rotor_run(request(1e6, 1e6, {"param": "speed", "from": 300, "to": 600, "step": 10}))
+    p = node(doc)["peaks"][0]
+    check(p["half_power"][0] is None and p["half_power"][1] is not None, p)
+    check(p["amplification_factor"] is None, p)
+    # a sweep downwards reports the same peak, half-power speeds low to high
+    down = rotor_run(request(1e6, 1e6, {"param": "speed", "from": 600, "to": 100, "step": 10}))
+    up = rotor_run(request(1e6, 1e6, {"param": "speed", "from": 100, "to": 600, "step": 10}))
+    a, b = node(down)["peaks"][0], node(up)["peaks"][0]
+    check(abs(a["speed"] / b["speed"] - 1) <= 1e-8, (a, b))
+    check(a["half_power"][0] < a["half_power"][1], a)
+    check(abs(a["half_power"][0] / b["half_power"][0] - 1) <= 1e-12, (a, b))
+
+
+def test_csv_table_is_the_document():
+    with tempfile.TemporaryDirectory() as d:
+        req = request(1e6, 2e6, {"param": "speed", "from": 100, "to": 800, "step": 10})
+        src = os.path.join(d, "req.json")
+        with open(src, "w") as f:
+            json.dump(req, f)
+        p = subprocess.run([ROTOR, "run", src, "--csv", "--table", "unbalance_peaks"],
+                           capture_output=True, text=True, timeout=120)
+        check(p.returncode == 0, p.stderr)
+        doc = rotor_run(req)
+    lines = p.stdout.strip().split("\n")
+    check(lines[0] == "line,ratio,node,speed [rad/s],amplitude [m],half_power_low [rad/s],"
+          "half_power_high [rad/s],amplification_factor,refined", lines[0])
+    pk = node(doc)["peaks"]
+    check(len(lines) == 1 + len(pk), lines)
+    for row, q in zip(lines[1:], pk):
+        f = row.split(",")
+        want = [q["speed"], q["amplitude"], q["half_power"][0], q["half_power"][1],
+                q["amplification_factor"]]
+        check(f[:3] == ["1x", "1", "d"] and [float(x) for x in f[3:8]] == want and
+              f[8] == "true", (row, q))
+
+
+if __name__ == "__main__":
+    sys.exit(run_tests([f for n, f in sorted(globals().items())
+                        if n.startswith("test_") and callable(f)]))
