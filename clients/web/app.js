@@ -19,7 +19,8 @@
  *   plots    orbit, spectrum (order axis to the last significant peak),
  *            bifurcation by regime, waterfall heat map, Campbell with the
  *            damping ratio, the unbalance response's Bode plot (semi-major
- *            axis, log, and phase of x over speed, per node and line);
+ *            axis, log, and phase of x over speed, per node and line; the
+ *            summary names its resonance peaks and amplification factors);
  *            several results overlaid (#compare=ID,ID);
  *            failed sweep points marked, counted and explained
  *   downloads JSON, CSV (the daemon's ?format=csv) and PNG of each chart
@@ -1330,10 +1331,19 @@ function summary(r) {
   if (r.regime_map) parts.push(Object.entries(r.regime_map.counts).map(([k, v]) => `${v} ${k}`).join(', '));
   if (r.campbell) parts.push('critical speeds ' + r.campbell.critical_speeds.map(v => fmt(v)).join(', ') + ' rad/s');
   for (const l of (r.unbalance_response && r.unbalance_response.lines) || []) {
-    for (const e of l.nodes || []) {   // each node's largest semi-major axis and its speed
+    for (const e of l.nodes || []) {
+      // each node's resonance peaks (found between the speeds) with API 684's
+      // amplification factor; else its largest semi-major axis on the grid
+      if ((e.peaks || []).length) {
+        for (const p of e.peaks) {
+          const af = p.amplification_factor === null ? '' : `, AF ${fmt(p.amplification_factor)}`;
+          parts.push(`${e.node} ${l.label} peak ${fmt(p.amplitude * UM)} µm at ${fmt(p.speed)} rad/s${af}`);
+        }
+        continue;
+      }
       let k = -1;
       e.major.forEach((v, i) => { if (v !== null && (k < 0 || v > e.major[k])) k = i; });
-      if (k >= 0) parts.push(`${e.node} ${l.label} peak ${fmt(e.major[k] * UM)} µm at ${fmt(r.unbalance_response.speeds[k])} rad/s`);
+      if (k >= 0) parts.push(`${e.node} ${l.label} largest ${fmt(e.major[k] * UM)} µm at ${fmt(r.unbalance_response.speeds[k])} rad/s`);
     }
   }
   if (r.stats) parts.push(`${r.stats.steps} steps in ${fmt(r.stats.wall_s)} s`);
@@ -1450,7 +1460,7 @@ function csvTables(r) {
     continuation: r.continuation, bifurcation_points: r.continuation,
     multipliers: r.periodic || r.continuation,
     lyapunov: r.lyapunov || (r.bifurcation && r.bifurcation.lyapunov),
-    unbalance_response: r.unbalance_response,
+    unbalance_response: r.unbalance_response, unbalance_peaks: r.unbalance_response,
   };
   const names = Object.keys(has).filter(t => has[t]);
   const main = ['bifurcation', 'waterfall', 'campbell', 'regime_map', 'continuation', 'unbalance_response'].find(t => r[t]) ||

@@ -226,12 +226,21 @@ async function main() {
     const ubCsv = await page.$$eval('#csv-table option', os => os.map(o => o.value).join(' '));
     const [ubDownload] = await Promise.all([page.waitForEvent('download'), page.click('#download-csv')]);
     const ubText = fs.readFileSync(await ubDownload.path()).toString().split('\n');
-    check('its CSV tables: unbalance_response (the daemon\'s, one row per node and speed), failures',
-      ubCsv === 'unbalance_response failures' && ubText[0] === 'line,ratio,node,speed [rad/s],x_amp [m],x_phase [rad],' +
+    check('its CSV tables: unbalance_response (the daemon\'s, one row per node and speed), failures, unbalance_peaks',
+      ubCsv === 'unbalance_response failures unbalance_peaks' && ubText[0] === 'line,ratio,node,speed [rad/s],x_amp [m],x_phase [rad],' +
       'y_amp [m],y_phase [rad],major [m],minor [m],whirl_index' && ubText.length === 1 + 6 + 1 &&
       /^1x,1,disk1,300,/.test(ubText[1]) && /^1x,1,bearing1,900,/.test(ubText[6]), `${ubCsv} ${ubText.slice(0, 2)}`);
-    check('the summary names each node\'s peak', /disk1 1x peak [0-9.]+ µm at [0-9.]+ rad\/s/.test(
-      await page.textContent('#result-summary')), await page.textContent('#result-summary'));
+    const ubSummary = await page.textContent('#result-summary');
+    await page.selectOption('#csv-table', 'unbalance_peaks');
+    const [pkDownload] = await Promise.all([page.waitForEvent('download'), page.click('#download-csv')]);
+    const pkText = fs.readFileSync(await pkDownload.path()).toString().split('\n');
+    const pk = (pkText[1] || '').split(',');   // 1x,1,disk1,speed,amplitude,low,high,AF,refined
+    const four = v => String(Number(Number(v).toPrecision(4)));
+    check('the summary names each node\'s resonance peak, found between the speeds, with its amplification factor (the unbalance_peaks table\'s)',
+      pkText[0] === 'line,ratio,node,speed [rad/s],amplitude [m],half_power_low [rad/s],half_power_high [rad/s],amplification_factor,refined' &&
+      pk[2] === 'disk1' && pk[8] === 'true' && Number(pk[3]) % 300 !== 0 &&
+      ubSummary.includes(`disk1 1x peak ${four(pk[4] * 1e6)} µm at ${four(pk[3])} rad/s, AF ${four(pk[7])}`),
+      `${ubSummary} | ${pkText.slice(0, 2)}`);
 
     // Cancel a long sweep from the job list.
     await page.selectOption('select[name=analysis]', 'bifurcation');
