@@ -41,6 +41,19 @@ $(BUILD)/obj/%.o: %.c
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) -MMD -MP -c $< -o $@
 
+# The engine's identity (api_engine_id): a digest of core/ and api/, written
+# only when it changes, so that the result cache serves a result only to
+# the engine that computed it (docs/operations.md, "Cache").
+ENGINE_SRC := $(sort $(wildcard core/*.c core/*.h api/*.c api/*.h))
+.PHONY: engine-id
+$(BUILD)/gen/engine_id.h: engine-id
+	@mkdir -p $(dir $@)
+	@id=$$(cat $(ENGINE_SRC) | sha256sum | cut -c1-16); \
+	 printf '#define API_ENGINE_ID "%s"\n' "$$id" > $@.tmp; \
+	 if cmp -s $@.tmp $@; then rm -f $@.tmp; else mv $@.tmp $@; fi
+$(BUILD)/obj/api/job.o: $(BUILD)/gen/engine_id.h
+$(BUILD)/obj/api/job.o: CFLAGS += -I$(BUILD)/gen
+
 # each archive is made anew: "ar r" would keep members of deleted sources
 $(BUILD)/librotorcore.a: $(CORE_OBJ)
 	@mkdir -p $(dir $@)

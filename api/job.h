@@ -49,6 +49,10 @@ const char *api_job_preset(const api_job *job);
  * (rub on), bearings (type, inter-shaft) and the DOF count.  ASCII (names
  * are [A-Za-z0-9_-]).  Allocates. */
 char *api_job_summary(const api_job *job);
+/* The engine's identity: a digest of the sources of core/ and api/ (16 hex
+ * characters, made by the build), so that a result is served from the
+ * cache only to the engine that computed it (docs/operations.md). */
+const char *api_engine_id(void);
 /* The analysis's name as in the request ("response", ..., "unbalance_response"). */
 const char *api_job_analysis(const api_job *job);
 /* The analyses' names (docs/api.md), NULL-terminated, in the order of

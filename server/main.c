@@ -377,6 +377,11 @@ int main(int argc, char **argv)
         srv_log(SRV_LOG_ERROR, "store: %s", err);
         goto done;
     }
+    /* the cache serves only results of this engine (docs/operations.md) */
+    if (store_set_engine(app.st, api_engine_id()) != STORE_OK) {
+        srv_log(SRV_LOG_ERROR, "store: out of memory");
+        goto done;
+    }
     if (queue_create(cfg.queue_max, &app.q) != 0) {
         srv_log(SRV_LOG_ERROR, "cannot create the job queue");
         goto done;

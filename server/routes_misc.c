@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "api/job.h"
 #include "server/http.h"
 #include "server/metrics.h"
 
@@ -94,8 +95,13 @@ enum MHD_Result srv_route_metrics(srv_req *r)
                    "rotord_workers_busy %d\n"
                    "# HELP rotord_draining 1 while shutting down.\n"
                    "# TYPE rotord_draining gauge\n"
-                   "rotord_draining %d\n",
-                   accepted, running, app->workers, tasks, app->draining ? 1 : 0);
+                   "rotord_draining %d\n"
+                   "# HELP rotord_engine_info The engine results are computed (and the "
+                   "cache matched) by.\n"
+                   "# TYPE rotord_engine_info gauge\n"
+                   "rotord_engine_info{engine=\"%s\"} 1\n",
+                   accepted, running, app->workers, tasks, app->draining ? 1 : 0,
+                   api_engine_id());
     metrics_render(&b);
     if (b.failed || b.p == NULL) {
         srv_buf_free(&b);

@@ -30,27 +30,28 @@ enum {
 static const char *const sql_text[Q_N] = {
     [Q_INSERT] = "INSERT INTO jobs(id, status, progress, created, analysis, request,"
                  " request_hash, owner, idem, name, tags, params, started, finished,"
-                 " result_path, result_len, result_sha256)"
+                 " result_path, result_len, result_sha256, engine)"
                  " VALUES(?1, ?12, ?13, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?11,"
-                 " ?14, ?15, ?16)",
+                 " ?14, ?15, ?16, ?17)",
     [Q_GET] = "SELECT " VIEW_COLS " FROM jobs WHERE id = ?1",
     [Q_IDEM] = "SELECT id, request_hash FROM jobs WHERE owner = ?1 AND idem = ?2",
     [Q_ACTIVE_HASH] = "SELECT id FROM jobs WHERE owner = ?1 AND request_hash = ?2"
                       " AND status IN ('accepted', 'running') ORDER BY seq LIMIT 1",
     [Q_CACHED_OWN] = "SELECT id FROM jobs WHERE request_hash = ?1 AND status = 'successful'"
-                     " AND owner = ?2 ORDER BY seq DESC LIMIT 1",
+                     " AND engine = ?3 AND owner = ?2 ORDER BY seq DESC LIMIT 1",
     [Q_CACHED_ANY] = "SELECT id FROM jobs WHERE request_hash = ?1 AND status = 'successful'"
-                     " ORDER BY seq DESC LIMIT 1",
+                     " AND engine = ?3 ORDER BY seq DESC LIMIT 1",
     [Q_RUNNING] = "UPDATE jobs SET status = 'running', started = ?2"
                   " WHERE id = ?1 AND status IN ('accepted', 'running')",
     [Q_REQUEUE] = "UPDATE jobs SET status = 'accepted', started = NULL, progress = 0"
                   " WHERE id = ?1 AND status IN ('accepted', 'running')",
     [Q_RERUN] = "UPDATE jobs SET status = 'accepted', started = NULL, finished = NULL,"
-                " progress = 0, result_path = NULL, result_len = NULL, result_sha256 = NULL"
+                " progress = 0, result_path = NULL, result_len = NULL, result_sha256 = NULL,"
+                " engine = NULL"
                 " WHERE id = ?1 AND status = 'successful'",
     [Q_CRASH] = "UPDATE jobs SET crashes = crashes + 1 WHERE id = ?1 RETURNING crashes",
     [Q_FINISH] = "UPDATE jobs SET status = ?2, finished = ?3, error = ?4, result_path = ?5,"
-                 " progress = ?6, result_len = ?7, result_sha256 = ?8"
+                 " progress = ?6, result_len = ?7, result_sha256 = ?8, engine = ?9"
                  " WHERE id = ?1 AND status IN ('accepted', 'running')",
     [Q_DISMISS] = "UPDATE jobs SET status = 'dismissed', finished = COALESCE(finished, ?2),"
                   " result_path = NULL WHERE id = ?1 AND status <> 'dismissed'",
@@ -98,6 +99,9 @@ static const struct {
     {"result_len", "INTEGER"},
     {"result_sha256", "TEXT"},
     {"crashes", "INTEGER NOT NULL DEFAULT 0"},
+    /* the engine (api_engine_id) that computed a successful job's result:
+     * the cache matches it; older rows have none and are never served */
+    {"engine", "TEXT"},
 };
 
 static const char indexes[] =
@@ -121,6 +125,7 @@ struct store {
     char *results_dir;
     _Atomic int unwritable;    /* a write failed for want of space or permission */
     _Atomic int damaged;       /* SQLite said the database is corrupt */
+    char *engine;              /* the engine results are computed by (NULL: none) */
 };
 
 static int make_dir(const char *path)
@@ -327,6 +332,7 @@ void store_close(store *st)
     pthread_mutex_destroy(&st->lock);
     free(st->dir);
     free(st->results_dir);
+    free(st->engine);
     free(st);
 }
 
@@ -417,6 +423,7 @@ int store_insert(store *st, const store_new_job *job, int64_t *seq)
     sqlite3_bind_null(s, 11);
     bind_text(s, 12, "accepted");
     sqlite3_bind_int(s, 13, 0);
+    sqlite3_bind_null(s, 17);
     int rc = step_done(st, s);
     if (rc == SQLITE_DONE) {
         ret = STORE_OK;
@@ -464,6 +471,7 @@ int store_share(store *st, const srv_job_view *from, const char *new_id, const c
     bind_text(s, 14, rel);
     sqlite3_bind_int64(s, 15, from->result_len);
     bind_text(s, 16, from->result_sha256);
+    bind_text(s, 17, st->engine);
     int rc = step_done(st, s);
     pthread_mutex_unlock(&st->lock);
     if (rc != SQLITE_DONE) {
@@ -502,6 +510,8 @@ static int find_one(store *st, int q, const char *a, const char *b, char *first,
     bind_text(s, 1, a);
     if (b != NULL)
         bind_text(s, 2, b);
+    if (q == Q_CACHED_OWN || q == Q_CACHED_ANY)
+        bind_text(s, 3, st->engine);   /* NULL matches nothing */
     int rc = sqlite3_step(s);
     if (rc == SQLITE_ROW) {
         copy_col(s, 0, first, n1);
@@ -545,6 +555,18 @@ int store_find_idem(store *st, const char *owner, const char *key, char *id, cha
 int store_find_active(store *st, const char *owner, const char *hash, char *id)
 {
     return find_one(st, Q_ACTIVE_HASH, owner, hash, id, SRV_ID_LEN + 1, NULL, 0);
+}
+
+int store_set_engine(store *st, const char *engine)
+{
+    char *e = engine != NULL ? strdup(engine) : NULL;
+    if (engine != NULL && e == NULL)
+        return STORE_ERROR;
+    pthread_mutex_lock(&st->lock);
+    free(st->engine);
+    st->engine = e;
+    pthread_mutex_unlock(&st->lock);
+    return STORE_OK;
 }
 
 int store_find_cached(store *st, const char *owner, const char *hash, char *id)
@@ -637,6 +659,7 @@ int store_finish(store *st, const char *id, srv_job_status status, int64_t finis
     else
         sqlite3_bind_null(s, 7);
     bind_text(s, 8, ok ? result_sha256 : NULL);
+    bind_text(s, 9, ok ? st->engine : NULL);
     int ret = run_update(st, s);
     pthread_mutex_unlock(&st->lock);
     return ret;

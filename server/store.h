@@ -79,8 +79,12 @@ int store_request_text(store *st, const char *id, char **text);
 int store_find_idem(store *st, const char *owner, const char *key, char *id, char *hash);
 /* The owner's accepted or running job with this request hash. */
 int store_find_active(store *st, const char *owner, const char *hash, char *id);
-/* A successful job with this request hash: the owner's own first (newest),
- * else anybody's (owner NULL: anybody's). */
+/* The engine the jobs finished from now on were computed by (copied; NULL:
+ * none, and nothing is found in the cache). */
+int store_set_engine(store *st, const char *engine);
+/* A successful job with this request hash whose result the engine set
+ * with store_set_engine computed: the owner's own first (newest), else
+ * anybody's (owner NULL: anybody's). */
 int store_find_cached(store *st, const char *owner, const char *hash, char *id);
 
 int store_set_running(store *st, const char *id, int64_t started_ms);

@@ -68,6 +68,35 @@ def test_cache_hit_returns_the_successful_job():
     check(s == 200 and doc["id"] == first["id"], (s, doc))
 
 
+def test_cache_serves_only_this_engines_results():
+    """A result is served from the cache only to the engine that computed
+    it (its digest, rotord_engine_info): after an upgrade, or for rows of
+    a store older than the engine column, the request runs again."""
+    import sqlite3
+    body = req(ms=uniq_ms(700))
+    first = D.submit(body)
+    D.wait_status(first["id"])
+    s, _, m = D.http("GET", "/metrics")
+    engine = [ln for ln in m.decode().splitlines() if ln.startswith("rotord_engine_info{")]
+    check(engine == ['rotord_engine_info{engine="fake-engine"} 1'], engine)
+    db = sqlite3.connect(os.path.join(D.data, "rotord.db"), timeout=10)
+    try:
+        got = db.execute("SELECT engine FROM jobs WHERE id = ?", (first["id"],)).fetchall()
+        check(got == [("fake-engine",)], got)
+        db.execute("UPDATE jobs SET engine = 'an-older-engine' WHERE id = ?", (first["id"],))
+        db.commit()
+    finally:
+        db.close()
+    s, h, again = D.json("POST", "/v1/jobs", body)
+    check(s == 202 and again["id"] != first["id"], (s, again))
+    D.wait_status(again["id"])
+    s, h, third = D.json("POST", "/v1/jobs", body)
+    check(s == 200 and third["cached"] is True and third["id"] == again["id"], (s, third))
+    # the first job and its result are still there, by id
+    s, _, old = D.json("GET", "/v1/jobs/%s/result" % first["id"])
+    check(s == 200 and old["request_hash"] == first["request_hash"], s)
+
+
 def test_idempotency_key_returns_the_same_job():
     key = uuid.uuid4().hex
     body = req(ms=uniq_ms(300))
@@ -497,6 +526,7 @@ def test_shared_daemon_exits_cleanly():
 
 
 TESTS = [test_submit_poll_result, test_cache_hit_returns_the_successful_job,
+         test_cache_serves_only_this_engines_results,
          test_idempotency_key_returns_the_same_job, test_bad_request_is_400_with_pointers,
          test_missing_or_wrong_token_is_401, test_body_too_large_is_413,
          test_wrong_content_type_is_415, test_unknown_and_malformed_ids_are_404,

@@ -184,6 +184,7 @@ void api_job_free(api_job *job)
     free(job);
 }
 
+const char *api_engine_id(void) { return "fake-engine"; }
 const char *api_job_canonical(const api_job *job) { return job->canonical; }
 const char *api_job_hash(const api_job *job) { return job->hash; }
 const char *api_job_analysis(const api_job *job) { return job->analysis; }
