@@ -587,6 +587,47 @@ static table_status table_unbalance(FILE *f, const json_t *doc)
     return TABLE_OK;
 }
 
+/* campbell_shapes: crossing, speed [rad/s], whirl, shaft, shaft_node, z [m],
+ * x_re, x_im, y_re, y_im, major, whirl_index.  One row per 1x crossing
+ * (its index in campbell.crossings) and shaft node of its mode shape. */
+static table_status table_campbell_shapes(FILE *f, const json_t *doc)
+{
+    const json_t *c = json_object_get(doc, "campbell");
+    if (!json_is_object(c))
+        return TABLE_ABSENT;
+    if (!f)
+        return TABLE_OK;
+    static const char *const cols[] = {"x_re", "x_im", "y_re", "y_im", "major", "whirl_index"};
+    fputs("crossing,speed [rad/s],whirl,shaft,shaft_node,z [m],x_re,x_im,y_re,y_im,major,"
+          "whirl_index\n", f);
+    const json_t *nodes = array_member(c, "shape_nodes"), *x, *nd;
+    size_t i, k;
+    json_array_foreach(array_member(c, "crossings"), i, x) {
+        const json_t *sh = json_object_get(x, "shape");
+        if (!json_is_object(sh))
+            continue;
+        json_array_foreach(nodes, k, nd) {
+            fprintf(f, "%zu", i);
+            sep(f);
+            put_json(f, json_object_get(x, "speed"));
+            sep(f);
+            put_text(f, str_member(x, "whirl"));
+            sep(f);
+            put_text(f, str_member(nd, "shaft"));
+            sep(f);
+            put_json(f, json_object_get(nd, "shaft_node"));
+            sep(f);
+            put_json(f, json_object_get(nd, "z"));
+            for (size_t q = 0; q < sizeof cols / sizeof cols[0]; q++) {
+                sep(f);
+                put_json(f, json_array_get(array_member(sh, cols[q]), k));
+            }
+            eol(f);
+        }
+    }
+    return TABLE_OK;
+}
+
 /* unbalance_peaks: line, ratio, node, speed [rad/s], amplitude [m],
  * half_power_low [rad/s], half_power_high [rad/s], amplification_factor,
  * refined.  One row per resonance peak of a node on a line (empty where a
@@ -865,7 +906,7 @@ static const struct {
     {"failures", table_failures}, {"continuation", table_continuation},
     {"bifurcation_points", table_bifurcation_points}, {"multipliers", table_multipliers},
     {"lyapunov", table_lyapunov}, {"unbalance_response", table_unbalance},
-    {"unbalance_peaks", table_unbalance_peaks},
+    {"unbalance_peaks", table_unbalance_peaks}, {"campbell_shapes", table_campbell_shapes},
 };
 #define N_TABLES (sizeof tables / sizeof tables[0])
 

@@ -875,8 +875,74 @@ static void append_failures(builder *b, json_t *failures, const rotor_sweep *sw)
     }
 }
 
-static void crossing_list(builder *b, json_t *arr, const rotor_crossing *cr, int n)
+/* A crossing's mode shape (docs/api.md): at every shaft node (the order of
+ * campbell.shape_nodes) the x and y phasors of the eigenvector, scaled so
+ * that the largest orbit semi-major axis is 1 and x at that node is real
+ * and positive (y, where y is more than twice x there); each node's
+ * semi-major axis and whirl index as in the unbalance response. */
+static json_t *mode_shape(builder *b, const rotor_system *sys, const double *v)
 {
+    const rotor_model *md = rotor_system_model(sys);
+    static const char *const keys[6] = {"x_re", "x_im", "y_re", "y_im", "major", "whirl_index"};
+    json_t *o = new_object(b), *col[6];
+    for (int c = 0; c < 6; c++) {
+        col[c] = new_array(b);
+        if (o)
+            set(b, o, keys[c], col[c]);
+        else
+            json_decref(col[c]);
+    }
+    if (!o || b->bad)
+        return o;
+    /* the reference: the node of the largest semi-major axis */
+    double complex ref = 1;
+    double top = 0;
+    for (int s = 0; s < md->n_shafts; s++)
+        for (int k = 1; k <= md->shafts[s].n_elements + 1; k++) {
+            int d = rotor_dof_node(sys, s, k);
+            double complex X = v[2 * d] + I * v[2 * d + 1], Y = v[2 * d + 2] + I * v[2 * d + 3];
+            double major = (cabs(X + I * Y) + cabs(X - I * Y)) / 2;
+            if (major > top) {
+                top = major;
+                ref = cabs(X) >= 0.5 * cabs(Y) ? X : Y;
+            }
+        }
+    double complex scale = top > 0 && cabs(ref) > 0 ? conj(ref) / cabs(ref) / top : 1;
+    for (int s = 0; s < md->n_shafts; s++)
+        for (int k = 1; k <= md->shafts[s].n_elements + 1; k++) {
+            int d = rotor_dof_node(sys, s, k);
+            double complex X = (v[2 * d] + I * v[2 * d + 1]) * scale,
+                           Y = (v[2 * d + 2] + I * v[2 * d + 3]) * scale;
+            double r1 = cabs(X + I * Y) / 2, r2 = cabs(X - I * Y) / 2, sum = r1 * r1 + r2 * r2;
+            double val[6] = {creal(X), cimag(X), creal(Y), cimag(Y), r1 + r2,
+                             sum > 0 ? (r1 * r1 - r2 * r2) / sum : 0};
+            for (int c = 0; c < 6; c++)
+                append(b, col[c], num(b, val[c], "campbell.crossings.shape"));
+        }
+    return o;
+}
+
+/* The shaft nodes a mode shape lists: shaft, node (1-based), z [m]. */
+static json_t *shape_nodes(builder *b, const rotor_model *md)
+{
+    json_t *arr = new_array(b);
+    for (int s = 0; arr && s < md->n_shafts; s++)
+        for (int k = 1; k <= md->shafts[s].n_elements + 1; k++) {
+            json_t *o = new_object(b);
+            append(b, arr, o);
+            if (!o)
+                return arr;
+            set(b, o, "shaft", json_string(md->shafts[s].name));
+            set(b, o, "shaft_node", json_integer(k));
+            set(b, o, "z", num(b, rotor_model_node_z(md, s, k), "campbell.shape_nodes"));
+        }
+    return arr;
+}
+
+static void crossing_list(builder *b, json_t *arr, const rotor_crossing *cr, int n,
+                          const rotor_campbell *c, const rotor_system *sys)
+{
+    int dof = rotor_system_dof(sys);
     for (int i = 0; arr && i < n; i++) {
         json_t *x = new_object(b);
         append(b, arr, x);
@@ -887,6 +953,8 @@ static void crossing_list(builder *b, json_t *arr, const rotor_crossing *cr, int
         set(b, x, "whirl_index", num(b, cr[i].whirl, "campbell.crossings"));
         set(b, x, "whirl", json_string(cr[i].forward ? "forward" : "backward"));
         set(b, x, "refined", json_boolean(cr[i].refined));
+        if (cr[i].shape >= 0 && cr[i].shape < c->n_shapes)
+            set(b, x, "shape", mode_shape(b, sys, c->shapes + (size_t)cr[i].shape * 2 * dof));
     }
 }
 
@@ -932,7 +1000,9 @@ static void campbell_section(builder *b, json_t *doc, const api_job *job, json_t
             append(b, w, num_or_null(b, c.whirl[cell], "campbell.modes"));
         }
     }
-    crossing_list(b, cross, c.crossings, c.n_crossings);
+    const rotor_system *sys = rotor_sweep_system(sw);
+    set(b, o, "shape_nodes", shape_nodes(b, rotor_system_model(sys)));
+    crossing_list(b, cross, c.crossings, c.n_crossings, &c, sys);
     for (int i = 0; i < c.n_critical; i++)
         append(b, crit, num(b, c.critical[i], "campbell.critical_speeds"));
     /* one excitation line per spool (docs/model.md s12) */
@@ -958,7 +1028,7 @@ static void campbell_section(builder *b, json_t *doc, const api_job *job, json_t
         for (int k = 0; k < ln->n_shafts; k++)
             append(b, sh, json_string(md->shafts[ln->shafts[k]].name));
         set(b, lo, "shafts", sh);
-        crossing_list(b, lx, ln->crossings, ln->n_crossings);
+        crossing_list(b, lx, ln->crossings, ln->n_crossings, &c, sys);
         set(b, lo, "crossings", lx);
         for (int i = 0; i < ln->n_critical; i++)
             append(b, lc, num(b, ln->critical[i], "campbell.lines"));

@@ -289,6 +289,8 @@ typedef struct rotor_crossing {
     int forward;        /* the branch's label */
     int refined;        /* 1: speed found by a root find on the eigenvalue
                            (rotor_campbell_track); 0: interpolated linearly */
+    int shape;          /* the mode shape there: row of rotor_campbell.shapes
+                           (-1: none) */
 } rotor_crossing;
 
 typedef struct rotor_campbell {
@@ -301,6 +303,12 @@ typedef struct rotor_campbell {
     rotor_crossing *crossings;      /* 1x crossings, sorted by speed */
     int n_critical;
     double *critical;               /* forward 1x crossings' speeds, ascending */
+    /* the crossings' mode shapes: each the displacement part of the
+     * branch's eigenvector (dof complex numbers, interleaved re, im; as
+     * the eigensolver scales it) at the refined speed's last trial, or
+     * at the nearer sweep speed when not refined */
+    int n_shapes, cap_shapes;
+    double *shapes;                 /* n_shapes x 2 dof */
     int n_lines;                    /* one excitation line per spool (s12) */
     struct rotor_campbell_line {
         double ratio;               /* the line freq = |ratio| speed; its sign is the

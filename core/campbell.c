@@ -130,6 +130,7 @@ void rotor_campbell_free(rotor_campbell *c)
     free(c->forward);
     free(c->crossings);
     free(c->critical);
+    free(c->shapes);
     memset(c, 0, sizeof *c);
 }
 
@@ -173,6 +174,7 @@ typedef struct refiner {
     rotor_campbell_mode *modes;   /* work: one evaluation's roots */
     double *vecs;                 /* work: their vectors */
     double *ref;                  /* work: the two bracket ends' vectors */
+    double *best;                 /* work: the vector of the best trial */
 } refiner;
 
 static const double *branch_vector(const refiner *rf, int b, int s)
@@ -226,6 +228,7 @@ static int refine_crossing(refiner *rf, int b, int s, double ratio, double *spee
             best = fabs(g);
             *speed = x;
             *whirl = rf->modes[k].whirl;
+            memcpy(rf->best, rf->vecs + (size_t)k * len, sizeof(double) * len);
         }
         if (g == 0 || fabs(g) <= 1e-13 * fabs(f))
             break;
@@ -251,12 +254,28 @@ static int refine_crossing(refiner *rf, int b, int s, double ratio, double *spee
     return best < INFINITY;
 }
 
+/* A crossing's mode shape into c's pool: its row, or -1 on OOM. */
+static int shape_add(rotor_campbell *c, const double *v, int n)
+{
+    if (c->n_shapes == c->cap_shapes) {
+        int cap = c->cap_shapes ? 2 * c->cap_shapes : 8;
+        double *p = realloc(c->shapes, sizeof(double) * 2 * (size_t)n * (size_t)cap);
+        if (!p)
+            return -1;
+        c->shapes = p;
+        c->cap_shapes = cap;
+    }
+    memcpy(c->shapes + (size_t)c->n_shapes * 2 * n, v, sizeof(double) * 2 * (size_t)n);
+    return c->n_shapes++;
+}
+
 /* Where a tracked branch's frequency equals ratio x speed (the line of an
  * excitation at that order): interpolated linearly between speeds, then
- * refined while rf (may be NULL) has evaluations left.  Allocates *out
+ * refined while rf has evaluations left; each with its mode shape (the
+ * best trial's vector, or the nearer sweep speed's).  Allocates *out
  * (sorted by speed).  0 or -1 on OOM. */
-static int find_crossings(const rotor_campbell *c, refiner *rf, double ratio,
-                          rotor_crossing **out, int *n)
+static int find_crossings(rotor_campbell *c, refiner *rf, double ratio, rotor_crossing **out,
+                          int *n)
 {
     int nb = c->n_branches, ns = c->n_speeds;
     int cap = nb * (ns > 1 ? ns - 1 : 1) + 1;
@@ -281,7 +300,11 @@ static int find_crossings(const rotor_campbell *c, refiner *rf, double ratio,
             x->branch = b;
             x->whirl = w0 + u * (w1 - w0);
             x->forward = c->forward[b];
-            x->refined = rf && refine_crossing(rf, b, s, ratio, &x->speed, &x->whirl);
+            x->refined = refine_crossing(rf, b, s, ratio, &x->speed, &x->whirl);
+            x->shape = shape_add(c, x->refined ? rf->best : branch_vector(rf, b, u < 0.5 ? s : s + 1),
+                                 rf->n);
+            if (x->shape < 0)
+                return -1;
         }
     }
     qsort(*out, (size_t)*n, sizeof **out, crossing_cmp);
@@ -396,30 +419,27 @@ rotor_status rotor_campbell_track(const rotor_sweep *sw, rotor_campbell *out, ro
     const rotor_sweep_config *cfg = sweep_config(sw);
     int mm = cfg->max_modes > 0 ? cfg->max_modes : 1;
     refiner rf = {.sw = sw, .c = out, .pick = pick, .n = n, .left = cfg->refine_evals};
-    if (rf.left > 0 && nb > 0) {
-        rf.modes = malloc(sizeof *rf.modes * (size_t)mm);
-        rf.vecs = malloc(sizeof(double) * (size_t)mm * 2 * (size_t)n);
-        rf.ref = malloc(sizeof(double) * 4 * (size_t)n);
-    }
-    int use_rf = rf.modes && rf.vecs && rf.ref;
-    if (rf.left > 0 && nb > 0 && !use_rf) {
-        free(rf.modes);
-        free(rf.vecs);
-        free(rf.ref);
-        free(pick);
+    rf.modes = malloc(sizeof *rf.modes * (size_t)mm);
+    rf.vecs = malloc(sizeof(double) * (size_t)mm * 2 * (size_t)n);
+    rf.ref = malloc(sizeof(double) * 4 * (size_t)n);
+    rf.best = malloc(sizeof(double) * 2 * (size_t)n);
+    rotor_status st = ROTOR_OK;
+    if (!rf.modes || !rf.vecs || !rf.ref || !rf.best) {
         rotor_campbell_free(out);
-        return rotor_fail(err, ROTOR_ENOMEM, "rotor_campbell_track", "out of memory");
+        st = rotor_fail(err, ROTOR_ENOMEM, "rotor_campbell_track", "out of memory");
+    } else {
+        st = campbell_lines(sw, out, &rf, err);
     }
-    rotor_status st = campbell_lines(sw, out, use_rf ? &rf : NULL, err);
     free(rf.modes);
     free(rf.vecs);
     free(rf.ref);
+    free(rf.best);
     free(pick);
     return st;
 }
 
 /* The crossings and critical speeds of the 1x line and of each spool's line
- * (refined with rf, or linear when NULL).  Frees out on failure. */
+ * (refined while rf has evaluations left).  Frees out on failure. */
 static rotor_status campbell_lines(const rotor_sweep *sw, rotor_campbell *out, refiner *rf,
                                    rotor_error *err)
 {

@@ -341,7 +341,7 @@ def test_plot():
     c.wait(job["id"], timeout=30)
     with open(ub, "w") as f:
         json.dump(c.result(job["id"]), f)
-    for src, kinds in ((resp, ["orbit", "spectrum"]), (camp, ["campbell"]),
+    for src, kinds in ((resp, ["orbit", "spectrum"]), (camp, ["campbell", "mode_shapes"]),
                        (ub, ["unbalance_response"])):
         rc, out, err = cli("plot", src, "-o", work, python="/usr/bin/python3")
         check(rc == 0, err)

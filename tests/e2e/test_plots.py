@@ -136,7 +136,7 @@ def test_to_dataframe_equals_the_daemons_csv():
     for name, tables in (("RESPONSE", ["orbit", "spectrum", "peaks", "poincare", "rub",
                                        "bearings"]),
                          ("BIFURCATION", [None, "failures"]), ("WATERFALL", [None]),
-                         ("CAMPBELL", [None]), ("REGIME_MAP", [None, "failures"]),
+                         ("CAMPBELL", [None, "campbell_shapes"]), ("REGIME_MAP", [None, "failures"]),
                          ("PERIODIC", [None, "poincare"]),
                          ("CONTINUATION", [None, "bifurcation_points", "multipliers"]),
                          ("EXPONENTS", ["lyapunov"]), ("BIF_EXPONENTS", ["lyapunov"]),
@@ -418,6 +418,29 @@ def test_campbell_damping_ratio_and_lines():
     check(legend_outside(fig, fig.axes[0]), "campbell legend inside")
 
 
+def test_mode_shapes_plot():
+    """The mode shapes at the critical speeds: one curve per forward
+    crossing, the signed semi-major axis against z (1 at its largest node),
+    drawn by plot_result with the Campbell diagram."""
+    r = result("CAMPBELL")
+    c = r["campbell"]
+    fw = [x for x in c["crossings"] if x["whirl"] == "forward"]
+    fig = plot.mode_shapes(r)
+    curves = [by_gid(fig, "shape-%d-shaft" % i) for i in range(len(fw))]
+    check(len(fw) >= 2 and all(len(cv) == 1 for cv in curves), (len(fw), curves))
+    z = [n["z"] for n in c["shape_nodes"]]
+    for x, (line,) in zip(fw, curves):
+        y = list(line.get_ydata())
+        check(list(line.get_xdata()) == z and max(abs(v) for v in y) == max(x["shape"]["major"]),
+              y)
+        check(all(abs(a) == m for a, m in zip(y, x["shape"]["major"])), y)
+    check(legend_outside(fig, fig.axes[0]), "mode shapes legend inside")
+    work = os.path.join(D.tmp.name, "shapes")
+    paths = plot.plot_result(r, work, stem="c", formats=("png",))
+    check(sorted(os.path.basename(p) for p in paths) == ["c-campbell.png", "c-mode_shapes.png"],
+          paths)
+
+
 def test_unbalance_bode_plot_png_and_pdf():
     """The Bode plot: semi-major axis (µm, log) and the phase of x (degrees)
     against speed, one curve per node; the CLI writes it as PNG and PDF; a
@@ -639,7 +662,7 @@ if __name__ == "__main__":
                               test_titles_state_the_conditions, test_waterfall_is_a_heat_map,
                               test_regime_map_heat_map_png_and_pdf,
                               test_failed_points_marked_counted_and_explained,
-                              test_campbell_damping_ratio_and_lines,
+                              test_campbell_damping_ratio_and_lines, test_mode_shapes_plot,
                               test_unbalance_bode_plot_png_and_pdf, test_several_shafts_documents,
                               test_draw_command_and_drawing, test_pip_install_in_a_venv,
                               test_notebook_executes], D))

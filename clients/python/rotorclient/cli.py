@@ -295,6 +295,7 @@ def parser():
                    help="result JSON file, or a job id to fetch; several allowed")
     s.add_argument("-o", "--output", default=".", help="directory (default: here)")
     s.add_argument("--kind", help="comma list of orbit,spectrum,bifurcation,waterfall,campbell,"
+                                  "mode_shapes,"
                                   "regime_map,unbalance_response,continuation,periodic,"
                                   "stability")
     s.add_argument("--format", default="png", help="comma list of png,pdf,svg (default png)")

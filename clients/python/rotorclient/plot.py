@@ -16,6 +16,8 @@ a matplotlib Figure; nothing is written unless you save it::
   waterfall    order-by-parameter heat map of the amplitude (``log=``)
   campbell     damped natural frequencies and damping ratio over speed,
                the 1x line (``lines=(0.5, 1, 2)`` for more), critical speeds
+  mode_shapes  the mode shape at each critical speed of a Campbell diagram
+               (signed semi-major axis along the shaft)
   regime_map   a heat map of regime labels over two parameters
   unbalance_response  the Bode plot of the linear unbalance response: the
                orbit's semi-major axis (log) and the phase of x (degrees)
@@ -574,6 +576,54 @@ def unbalance_response(result, nodes=None, unwrap=True, figsize=(9, 6.5)):
     return _finish(fig)
 
 
+def signed_shape(shape):
+    """A mode shape's deflection along the shaft: each node's semi-major
+    axis with the sign of its dominant component (x, or y where larger),
+    which the result has made real and positive at the largest node."""
+    out = []
+    for xr, xi, yr, yi, m in zip(shape["x_re"], shape["x_im"], shape["y_re"], shape["y_im"],
+                                 shape["major"]):
+        re = xr if math.hypot(xr, xi) >= math.hypot(yr, yi) else yr
+        out.append(-m if re < 0 else m)
+    return out
+
+
+def mode_shapes(result, forward_only=True, max_shapes=6, figsize=(9, 5)):
+    """The mode shapes of a Campbell diagram's 1x crossings (the critical
+    speeds; forward_only=False adds the backward ones): each node's orbit
+    semi-major axis, signed by its phase, against its axial position z, one
+    curve per crossing (and shaft), at most max_shapes, lowest speed
+    first."""
+    r = Result(result)
+    c = r["campbell"]
+    nodes = c.get("shape_nodes") or []
+    xs = [x for x in c.get("crossings") or [] if isinstance(x.get("shape"), dict) and
+          (x.get("whirl") == "forward" or not forward_only)][:max_shapes]
+    if not xs:
+        raise ValueError("the result has no mode shapes at its crossings")
+    fig = _new_figure(figsize)
+    ax = fig.add_subplot()
+    shafts = sorted({n["shaft"] for n in nodes}, key=[n["shaft"] for n in nodes].index)
+    for i, x in enumerate(xs):
+        y = signed_shape(x["shape"])
+        colour = "C%d" % (i % 10)
+        for k, sh in enumerate(shafts):
+            idx = [j for j, n in enumerate(nodes) if n["shaft"] == sh]
+            lab = "%.0f rad/s, %s" % (x["speed"], x.get("whirl", ""))
+            if len(shafts) > 1:
+                lab += " (%s)" % sh
+            ax.plot([nodes[j]["z"] for j in idx], [y[j] for j in idx], LINE_STYLES[k % 4],
+                    marker="o", ms=3, color=colour, lw=1.2, label=lab,
+                    gid="shape-%d-%s" % (i, sh))
+    ax.axhline(0, color="#555555", lw=0.6)
+    ax.set_xlabel("axial position z (m)")
+    ax.set_ylabel("semi-major axis, signed (largest = 1)")
+    ax.grid(alpha=0.3)
+    _legend_outside(ax)
+    ax.set_title("Mode shapes at the critical speeds: " + title(r), fontsize="medium")
+    return _finish(fig)
+
+
 def model(doc, figsize=None):
     """A drawing of the model of a result, request or model document
     (rotorclient.draw.draw)."""
@@ -583,8 +633,8 @@ def model(doc, figsize=None):
 
 
 PLOTS = {"orbit": orbit, "spectrum": spectrum, "bifurcation": bifurcation,
-         "waterfall": waterfall, "campbell": campbell, "regime_map": regime_map,
-         "unbalance_response": unbalance_response}
+         "waterfall": waterfall, "campbell": campbell, "mode_shapes": mode_shapes,
+         "regime_map": regime_map, "unbalance_response": unbalance_response}
 # continuation, periodic, stability: plot_stability.py (docs/stability.md)
 from . import plot_stability  # noqa: E402
 PLOTS.update(plot_stability.PLOTS)

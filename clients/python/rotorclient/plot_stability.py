@@ -221,6 +221,9 @@ def has(kind, result):
     bifurcation with Lyapunov exponents)."""
     if kind == "stability":
         return bool((result.get("bifurcation") or {}).get("lyapunov"))
+    if kind == "mode_shapes":
+        return any(isinstance(x.get("shape"), dict) and x.get("whirl") == "forward"
+                   for x in (result.get("campbell") or {}).get("crossings") or [])
     return bool(result.get(kind))
 
 

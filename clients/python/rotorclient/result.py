@@ -44,7 +44,8 @@ PARAM_UNITS = {"speed": "rad/s", "maneuver.v": "m/s", "v": "m/s", "m": "kg", "Id
                "cx": "N s/m", "cy": "N s/m", "z": "m", "p_cav": "Pa"}
 TABLES = ("orbit", "spectrum", "peaks", "poincare", "rub", "bearings", "bifurcation", "waterfall",
           "campbell", "regime_map", "sfd", "failures", "continuation", "bifurcation_points",
-          "multipliers", "lyapunov", "unbalance_response", "unbalance_peaks")
+          "multipliers", "lyapunov", "unbalance_response", "unbalance_peaks",
+          "campbell_shapes")
 SWEEPS = ("bifurcation", "waterfall", "campbell", "regime_map", "unbalance_response")
 # the sections whose failures are failed sweep points (r.sweep)
 SWEEP_SECTIONS = ("bifurcation", "waterfall", "campbell", "unbalance_response")
@@ -350,6 +351,19 @@ class Result(dict):
                 for m, mode in enumerate(c.get("modes", []))
                 for i, s in enumerate(c.get("speeds", []))]
         return ["mode", "whirl", "speed [rad/s]", "freq [rad/s]", "zeta", "whirl_index"], rows
+
+    def _rows_campbell_shapes(self):
+        c = self.get("campbell")
+        if not isinstance(c, dict):
+            return None
+        keys = ("x_re", "x_im", "y_re", "y_im", "major", "whirl_index")
+        nodes = c.get("shape_nodes") or []
+        rows = [(i, x.get("speed"), x.get("whirl"), nd.get("shaft"), nd.get("shaft_node"),
+                 nd.get("z")) + tuple(_at(x["shape"].get(key), k) for key in keys)
+                for i, x in enumerate(c.get("crossings") or []) if isinstance(x.get("shape"), dict)
+                for k, nd in enumerate(nodes)]
+        return ["crossing", "speed [rad/s]", "whirl", "shaft", "shaft_node", "z [m]",
+                "x_re", "x_im", "y_re", "y_im", "major", "whirl_index"], rows
 
     def _rows_unbalance_response(self):
         u = self.get("unbalance_response")
