@@ -273,9 +273,9 @@ typedef struct rotor_unbalance_peak {
 } rotor_unbalance_peak;
 
 /* The peaks of output node `node`'s major semi-axis on line `line` (the
- * order of rotor_unbalance_ratios) over a finished unbalance sweep: each
- * local maximum of the sweep's values (interior, at least 1e-3 of the
- * largest), refined while *solves (NULL: none) has solves left, each one
+ * order of rotor_unbalance_ratios) over a finished unbalance sweep whose
+ * speeds are strictly monotone (else none): each local maximum of the
+ * sweep's values (interior, at least 1e-3 of the largest), refined while *solves (NULL: none) has solves left, each one
  * more speed's linear solve (decremented).  Allocates *out (free()). */
 rotor_status rotor_unbalance_peaks(const rotor_sweep *sw, int line, int node, int *solves,
                                    rotor_unbalance_peak **out, int *n_out, rotor_error *err);

@@ -344,7 +344,14 @@ rotor_status rotor_unbalance_peaks(const rotor_sweep *sw, int line, int node, in
     }
     int np = 0;
     int zero = 0;
-    for (int i = 1; i + 1 < n; i++) {
+    /* peaks need the speeds in order (a sweep's from/to/step are; listed
+     * values need not be) */
+    int up = 1, down = 1;
+    for (int i = 1; i < n; i++) {
+        up &= V[i] > V[i - 1];
+        down &= V[i] < V[i - 1];
+    }
+    for (int i = 1; (up || down) && i + 1 < n; i++) {
         /* a local maximum of the grid (a plateau counts at its first
          * point), at least 1e-3 of the curve's largest */
         if (!(A[i] > A[i - 1] && A[i] >= A[i + 1] && A[i] >= 1e-3 * top))

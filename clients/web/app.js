@@ -18,7 +18,7 @@
  *            clearance circles, failed points), heat maps, the model drawing
  *   plots    orbit, spectrum (order axis to the last significant peak),
  *            bifurcation by regime, waterfall heat map, Campbell with the
- *            damping ratio, the unbalance response's Bode plot (semi-major
+ *            damping ratio and the mode shapes at its critical speeds, the unbalance response's Bode plot (semi-major
  *            axis, log, and phase of x over speed, per node and line; the
  *            summary names its resonance peaks and amplification factors);
  *            several results overlaid (#compare=ID,ID);
@@ -1253,7 +1253,36 @@ function campbellCharts(r) {
     title: 'Damping ratio of the modes (below 0: unstable)', xlabel: 'speed Ω (rad/s)', ylabel: 'damping ratio ζ',
     xrange: [c.speeds[0], top], series: zs, height: 260,
   });
-  return [freq, zeta];
+  const shapes = modeShapeChart(r);
+  return shapes ? [freq, zeta, shapes] : [freq, zeta];
+}
+
+/* The mode shapes at the critical speeds (the forward 1x crossings, at
+ * most six): each shaft node's orbit semi-major axis, signed by the phase
+ * of its larger component (the result makes it real and positive at the
+ * largest node), against z. */
+function modeShapeChart(r) {
+  const c = r.campbell, nodes = c.shape_nodes || [];
+  const xs = (c.crossings || []).filter(x => x.shape && x.whirl === 'forward').slice(0, 6);
+  if (!xs.length || !nodes.length) return null;
+  const signed = sh => sh.major.map((m, i) => {
+    const re = Math.hypot(sh.x_re[i], sh.x_im[i]) >= Math.hypot(sh.y_re[i], sh.y_im[i]) ? sh.x_re[i] : sh.y_re[i];
+    return re < 0 ? -m : m;
+  });
+  const shafts = [...new Set(nodes.map(n => n.shaft))];
+  const series = [];
+  xs.forEach((x, k) => {
+    const y = signed(x.shape);
+    shafts.forEach((sh, j) => {
+      const idx = nodes.map((n, i) => (n.shaft === sh ? i : -1)).filter(i => i >= 0);
+      series.push({ label: j ? null : `${fmt(x.speed)} rad/s`, x: idx.map(i => nodes[i].z), y: idx.map(i => y[i]),
+        colour: PALETTE[k % PALETTE.length], dash: j ? '5 3' : 'none', group: `shape-${k}` });
+    });
+  });
+  return chart('mode-shapes', {
+    title: 'Mode shapes at the critical speeds', xlabel: 'axial position z (m)',
+    ylabel: 'semi-major axis, signed (largest = 1)', series, yrange: [-1.05, 1.05], height: 300,
+  });
 }
 
 /* The unbalance response's Bode plot: the orbit's semi-major axis (µm, log
@@ -1387,7 +1416,7 @@ function renderRuns() {
     const r = runs[0].r;
     if (r.waterfall) figures.push(figure(waterfallChart(r), stem + '-waterfall.png'));
     if (r.regime_map) figures.push(figure(regimeMapChart(r), stem + '-map.png'));
-    if (r.campbell) campbellCharts(r).forEach((svg, i) => figures.push(figure(svg, stem + (i ? '-zeta.png' : '-campbell.png'))));
+    if (r.campbell) campbellCharts(r).forEach((svg, i) => figures.push(figure(svg, stem + ['-campbell.png', '-zeta.png', '-shapes.png'][i])));
     if (r.unbalance_response) unbalanceCharts(r).forEach((svg, i) => figures.push(figure(svg, stem + (i ? '-phase.png' : '-bode.png'))));
     // stability.js: continuation, Floquet multipliers, Lyapunov exponents
     for (const [member, draw] of ((window.RotordStability && window.RotordStability.plots) || [])) {

@@ -187,6 +187,13 @@ async function main() {
     check('the Campbell chart has the modes, the 1x line and the critical speeds',
       Number(await camp.getAttribute('data-series')) === 13 && campText.includes('1x (f = Ω)') &&
       ['579', '1715', '2915'].every(c => campText.includes(c)), campText.slice(-8).join('|'));
+    const shapes = await page.$eval('#plots svg[data-kind=mode-shapes]', s => ({ series: s.dataset.series,
+      legend: [...s.querySelectorAll('.legend-label')].map(t => t.textContent),
+      groups: [...s.querySelectorAll('[data-group]')].map(g => g.dataset.group) }));
+    check('with the mode shape at each critical speed (one curve per forward crossing, named by its speed)',
+      shapes.series === '3' && shapes.legend.length === 3 && shapes.legend.every(l => / rad\/s$/.test(l)) &&
+      ['579', '1715', '2915'].every((c, i) => shapes.legend[i].startsWith(c)) &&
+      ['shape-0', 'shape-1', 'shape-2'].every(g => shapes.groups.includes(g)), JSON.stringify(shapes));
 
     // The unbalance response (Bode): Campbell's fields plus the output nodes, no rub, no solver.
     await page.selectOption('select[name=analysis]', 'unbalance_response');

@@ -171,6 +171,11 @@ def test_half_power_outside_the_sweep_is_null():
     check(abs(a["speed"] / b["speed"] - 1) <= 1e-8, (a, b))
     check(a["half_power"][0] < a["half_power"][1], a)
     check(abs(a["half_power"][0] / b["half_power"][0] - 1) <= 1e-12, (a, b))
+    # listed speeds out of order: no peaks (a local maximum means nothing)
+    mixed = rotor_run(request(1e6, 1e6, {"param": "speed", "values": [300, 320, 310, 200]}))
+    check(node(mixed)["peaks"] == [], node(mixed)["peaks"])
+    ordered = rotor_run(request(1e6, 1e6, {"param": "speed", "values": [200, 310, 320, 400]}))
+    check(len(node(ordered)["peaks"]) == 1, node(ordered)["peaks"])
 
 
 def test_csv_table_is_the_document():
