@@ -18,9 +18,10 @@
  *            clearance circles, failed points), heat maps, the model drawing
  *   plots    orbit, spectrum (order axis to the last significant peak),
  *            bifurcation by regime, waterfall heat map, Campbell with the
- *            damping ratio and the mode shapes at its critical speeds, the unbalance response's Bode plot (semi-major
- *            axis, log, and phase of x over speed, per node and line; the
- *            summary names its resonance peaks and amplification factors);
+ *            damping ratio and the mode shapes at its critical speeds, the
+ *            unbalance response's Bode plot (semi-major axis, log, and phase
+ *            of x over speed, per node and line; the summary names its
+ *            resonance peaks and amplification factors);
  *            several results overlaid (#compare=ID,ID);
  *            failed sweep points marked, counted and explained
  *   downloads JSON, CSV (the daemon's ?format=csv) and PNG of each chart
