@@ -548,6 +548,16 @@ static table_status table_campbell(FILE *f, const json_t *doc)
     return TABLE_OK;
 }
 
+/* The first fields of an unbalance row: line (its label), ratio, node. */
+static void put_line_node(FILE *f, const json_t *line, const json_t *node)
+{
+    put_text(f, str_member(line, "label"));
+    sep(f);
+    put_json(f, json_object_get(line, "ratio"));
+    sep(f);
+    put_text(f, str_member(node, "node"));
+}
+
 /* unbalance_response: line, ratio, node, speed [rad/s], x_amp [m],
  * x_phase [rad], y_amp [m], y_phase [rad], major [m], minor [m],
  * whirl_index.  One row per (line, node, speed); empty where the speed
@@ -569,11 +579,7 @@ static table_status table_unbalance(FILE *f, const json_t *doc)
     json_array_foreach(array_member(u, "lines"), l, line) {
         json_array_foreach(array_member(line, "nodes"), k, node) {
             for (size_t i = 0; i < json_array_size(speeds); i++) {
-                put_text(f, str_member(line, "label"));
-                sep(f);
-                put_json(f, json_object_get(line, "ratio"));
-                sep(f);
-                put_text(f, str_member(node, "node"));
+                put_line_node(f, line, node);
                 sep(f);
                 put_json(f, json_array_get(speeds, i));
                 for (size_t c = 0; c < sizeof cols / sizeof cols[0]; c++) {
@@ -647,11 +653,7 @@ static table_status table_unbalance_peaks(FILE *f, const json_t *doc)
     json_array_foreach(array_member(u, "lines"), l, line) {
         json_array_foreach(array_member(line, "nodes"), k, node) {
             json_array_foreach(array_member(node, "peaks"), i, pk) {
-                put_text(f, str_member(line, "label"));
-                sep(f);
-                put_json(f, json_object_get(line, "ratio"));
-                sep(f);
-                put_text(f, str_member(node, "node"));
+                put_line_node(f, line, node);
                 put_members(f, pk, cols, 2);
                 const json_t *hp = array_member(pk, "half_power");
                 sep(f);

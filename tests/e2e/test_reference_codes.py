@@ -42,29 +42,19 @@ ends. ROSS's nodes count from 0, rotord's from 1.
   freq / sqrt(1 - zeta^2).
 
 Stdlib only."""
-import json
 import math
 import os
-import subprocess
 import sys
-import tempfile
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
-from harness import ROTOR, check, run as run_tests  # noqa: E402
+from harness import check, rotor_result, run as run_tests  # noqa: E402
 
 RHO, E, G_SHEAR = 7810.0, 211e9, 81.2e9
 NU = E / (2 * G_SHEAR) - 1
 
 
 def run(req):
-    with tempfile.TemporaryDirectory() as d:
-        src, out = os.path.join(d, "req.json"), os.path.join(d, "out.json")
-        with open(src, "w") as f:
-            json.dump(req, f)
-        p = subprocess.run([ROTOR, "run", src, "-o", out], capture_output=True, timeout=120)
-        check(p.returncode == 0, p.stderr.decode())
-        with open(out) as f:
-            return json.load(f)
+    return rotor_result(req)
 
 
 def disk(od, node):

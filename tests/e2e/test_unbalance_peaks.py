@@ -32,21 +32,10 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
-from harness import ROTOR, check, run as run_tests  # noqa: E402
+from harness import ROTOR, check, rotor_result as rotor_run, run as run_tests  # noqa: E402
 
 E, RHO, R, L = 2.1e14, 1.0, 0.05, 0.5   # a shaft 1000x steel's stiffness, nearly massless
 MD, ECC, C = 20.0, 1e-4, 600.0
-
-
-def rotor_run(req):
-    with tempfile.TemporaryDirectory() as d:
-        src, out = os.path.join(d, "req.json"), os.path.join(d, "out.json")
-        with open(src, "w") as f:
-            json.dump(req, f)
-        p = subprocess.run([ROTOR, "run", src, "-o", out], capture_output=True, timeout=120)
-        check(p.returncode == 0, p.stderr.decode())
-        with open(out) as f:
-            return json.load(f)
 
 
 def request(kx, ky, sweep, E=E):

@@ -195,6 +195,14 @@ def rotor_run(req, timeout=120):
     return p.returncode, p.stdout, p.stderr
 
 
+def rotor_result(req, timeout=120):
+    """The result document of `build/rotor run` on req; fails the test
+    when the run does."""
+    rc, out, err = rotor_run(req, timeout)
+    check(rc == 0, err.decode())
+    return json.loads(out)
+
+
 def write_mpi_leak_suppressions(path):
     """A LeakSanitizer suppressions file for Open MPI's own libraries."""
     with open(path, "w") as f:

@@ -188,8 +188,9 @@ static rotor_status set_speed(void *ctx, double v, rotor_point *p, rotor_error *
     return ROTOR_OK;
 }
 
-static rotor_sweep *campbell_sweep_refined(const rotor_model *m, double from, double to, int n,
-                                           int refine_evals)
+/* A finished sweep of n speeds from..to of the model's default run. */
+static rotor_sweep *speed_sweep(const rotor_model *m, const rotor_sweep_config *cfg, double from,
+                                double to, int n)
 {
     rotor_point base;
     base.model = *m;
@@ -199,15 +200,21 @@ static rotor_sweep *campbell_sweep_refined(const rotor_model *m, double from, do
     double *v = malloc(sizeof *v * n);
     for (int i = 0; i < n; i++)
         v[i] = from + (to - from) * i / (n - 1);
-    rotor_sweep_config cfg = {.analysis = ROTOR_ANALYSIS_CAMPBELL, .max_modes = 8,
-                              .refine_evals = refine_evals};
     rotor_sweep *sw;
     rotor_error err;
-    assert_int_equal(rotor_sweep_create(&cfg, &base, v, n, set_speed, NULL, &sw, &err), ROTOR_OK);
+    assert_int_equal(rotor_sweep_create(cfg, &base, v, n, set_speed, NULL, &sw, &err), ROTOR_OK);
     for (int i = 0; i < n; i++)
         assert_int_equal(rotor_sweep_run_task(sw, i, NULL, &err), ROTOR_OK);
     free(v);
     return sw;
+}
+
+static rotor_sweep *campbell_sweep_refined(const rotor_model *m, double from, double to, int n,
+                                           int refine_evals)
+{
+    rotor_sweep_config cfg = {.analysis = ROTOR_ANALYSIS_CAMPBELL, .max_modes = 8,
+                              .refine_evals = refine_evals};
+    return speed_sweep(m, &cfg, from, to, n);
 }
 
 static rotor_sweep *campbell_sweep(const rotor_model *m, double from, double to, int n)
@@ -493,22 +500,8 @@ static void test_critical_speed_matches_response_peak(void **state)
 
 static rotor_sweep *unbalance_sweep(const rotor_model *m, double from, double to, int n)
 {
-    rotor_point base;
-    base.model = *m;
-    rotor_system *s = make(m);
-    rotor_run_defaults(s, 1000, &base.run);
-    rotor_system_free(s);
-    double *v = malloc(sizeof *v * n);
-    for (int i = 0; i < n; i++)
-        v[i] = from + (to - from) * i / (n - 1);
     rotor_sweep_config cfg = {.analysis = ROTOR_ANALYSIS_UNBALANCE};
-    rotor_sweep *sw;
-    rotor_error err;
-    assert_int_equal(rotor_sweep_create(&cfg, &base, v, n, set_speed, NULL, &sw, &err), ROTOR_OK);
-    for (int i = 0; i < n; i++)
-        assert_int_equal(rotor_sweep_run_task(sw, i, NULL, &err), ROTOR_OK);
-    free(v);
-    return sw;
+    return speed_sweep(m, &cfg, from, to, n);
 }
 
 /* The first output node's major semi-axis at W, solved on its own. */
