@@ -35,7 +35,7 @@ static const char *const PLACE_KEYS[] = {"shaft", "node", "between", NULL};
 static const char *const BALL_KEYS[] = {"type", "Nb", "Kb", "delta0", "r_i", "R_o", "ring", NULL};
 static const char *const LINEAR_KEYS[] = {"type", "kxx", "kxy", "kyx", "kyy",
                                           "cxx", "cxy", "cyx", "cyy", "speeds", "interpolation",
-                                          NULL};
+                                          "speeds_of", NULL};
 static const char *const INTERP_NAMES[] = {"linear", "pchip", NULL};
 /* core's table order (rotor_bearing.table) */
 static const char *const COEF_NAMES[8] = {"kxx", "kxy", "kyx", "kyy", "cxx", "cxy", "cyx", "cyy"};
@@ -203,6 +203,8 @@ static json_t *bearing_to_json(const rotor_model *m, const rotor_bearing *k, int
         if (k->n_table > 0) {
             /* over speed: the table, each coefficient one value per speed */
             put_new(o, "interpolation", json_string(INTERP_NAMES[k->table_interp]), bad);
+            if (k->table_shaft > 0 && k->table_shaft <= m->n_shafts)
+                put_new(o, "speeds_of", json_string(m->shafts[k->table_shaft - 1].name), bad);
             json_t *sp = json_array();
             put_new(o, "speeds", sp, bad);
             for (int i = 0; sp && i < k->n_table; i++)
@@ -902,14 +904,18 @@ static void parse_between(const json_t *bj, const char *base, const rotor_model 
  * ("linear", the default, or "pchip").  The scalars are then the
  * table's first row until the request's speed is known
  * (rotor_model_at_speed). */
-static void parse_linear(const json_t *bj, const char *base, rotor_bearing *k, api_errors *e)
+static void parse_linear(const json_t *bj, const char *base, const rotor_model *m,
+                         rotor_bearing *k, api_errors *e)
 {
     const json_t *sp = json_object_get(bj, "speeds");
     char ptr[API_PTR_LEN], item[API_PTR_LEN], text[96];
     if (!sp) {
-        if (json_object_get(bj, "interpolation")) {
-            api_ptr_key(ptr, base, "interpolation");
-            api_errors_add(e, ptr, "only with speeds (a table over speed)");
+        for (int q = 0; q < 2; q++) {
+            const char *key = q == 0 ? "interpolation" : "speeds_of";
+            if (json_object_get(bj, key)) {
+                api_ptr_key(ptr, base, key);
+                api_errors_add(e, ptr, "only with speeds (a table over speed)");
+            }
         }
         for (int c = 0; c < 8; c++) {
             int direct = c == 0 || c == 3 || c == 4 || c == 7;
@@ -939,6 +945,18 @@ static void parse_linear(const json_t *bj, const char *base, rotor_bearing *k, a
     int interp = 0;
     api_get_enum(bj, "interpolation", base, 0, 0, INTERP_NAMES, &interp, e);
     k->table_interp = interp == 1 ? ROTOR_TABLE_PCHIP : ROTOR_TABLE_LINEAR;
+    /* the speeds are the reference speed's, or a named shaft's */
+    const json_t *of = json_object_get(bj, "speeds_of");
+    k->table_shaft = 0;
+    if (of) {
+        int s = json_is_string(of) ? rotor_model_shaft(m, json_string_value(of)) : -1;
+        api_ptr_key(ptr, base, "speeds_of");
+        if (s < 0)
+            api_errors_add(e, ptr, "must name a shaft of the model (whose speed the table's "
+                                   "speeds are)");
+        else
+            k->table_shaft = s + 1;
+    }
     for (int c = 0; c < 8; c++) {
         int direct = c == 0 || c == 3 || c == 4 || c == 7;
         api_range r = direct ? API_NONNEG : API_ANY;
@@ -1052,7 +1070,7 @@ static void parse_bearings(const json_t *mj, const json_t *patch, rotor_model *m
             api_get_real(ring, "c", ring_base, 1, 0, API_NONNEG, &k->ring_c, e);
             parse_sfd(ring, ring_base, k, e);
         } else {
-            parse_linear(bj, base, k, e);
+            parse_linear(bj, base, m, k, e);
         }
     }
     free(names);

@@ -445,16 +445,19 @@ int rotor_model_at_speed(rotor_model *m, double speed)
         if (k->type != ROTOR_BEARING_LINEAR || k->n_table <= 0)
             continue;
         tabulated++;
+        /* the table's own speed axis: the reference speed, or a shaft's */
+        int ts = k->table_shaft - 1;
+        double w = ts >= 0 && ts < m->n_shafts ? fabs(m->shafts[ts].speed_ratio) * speed : speed;
         int n = k->n_table, i = 0;
-        while (i + 2 < n && speed >= k->table_speed[i + 1])
+        while (i + 2 < n && w >= k->table_speed[i + 1])
             i++;
         /* the end values outside the table */
-        int below = n == 1 || speed <= k->table_speed[0], above = speed >= k->table_speed[n - 1];
+        int below = n == 1 || w <= k->table_speed[0], above = w >= k->table_speed[n - 1];
         for (int c = 0; c < 8; c++) {
             const double *t = k->table[c];
             *rotor_bearing_coefficient(k, c) = below   ? t[0]
                                                : above ? t[n - 1]
-                                                       : table_value(k, t, i, speed);
+                                                       : table_value(k, t, i, w);
         }
     }
     return tabulated;

@@ -167,6 +167,8 @@ typedef struct rotor_bearing {
      * outside */
     int n_table;
     rotor_table_interp table_interp;
+    int table_shaft;                 /* whose speed table_speed is: 0 the reference
+                                        speed, s + 1 shaft s's (|ratio| x reference) */
     double table_speed[ROTOR_MAX_TABLE];
     double table[8][ROTOR_MAX_TABLE];
     rotor_sfd sfd;                   /* a squeeze-film damper under the ring (ball, to ground) */

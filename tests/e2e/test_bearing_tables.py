@@ -173,6 +173,42 @@ def test_canonical_form():
     check(rc2 == 0 and out2 == out, err2)
 
 
+def test_a_table_over_another_shafts_speed():
+    """speeds_of: the table's speeds are a named shaft's (|speed_ratio| x
+    the reference speed): twin-spool's bearing3 sits on hp (ratio 1.3), so
+    at a reference speed of 100 rad/s its table is read at 130, and the
+    unbalance response equals that of the constant bearing with the
+    table's values there; without speeds_of it is read at 100."""
+    def brg(b):
+        return {"model": {"bearings": {"bearing3": dict(b, type="linear")}}}
+    base = {"analysis": "unbalance_response", "preset": "twin-spool",
+            "sweep": {"param": "speed", "values": [100, 250]},
+            "output": {"nodes": ["bearing3"]}}
+    # twin-spool's own bearing3 is 1e8 N/m: a table about it
+    hp = {k: ([100 * v for v in TABLE[k]] if k.startswith("k") else TABLE[k]) for k in TABLE}
+    table = dict(hp, speeds_of="hp")
+    got = rotor("run", dict(base, **brg(table)))
+    nb = got["request"]["model"]["bearings"]["bearing3"]
+    check(nb["speeds_of"] == "hp" and nb["speeds"] == SPEEDS, nb)
+    same = True
+    for i, w in enumerate((100, 250)):
+        const = {k: interp(SPEEDS, hp[k], 1.3 * w) for k in ("kxx", "kyy", "cxx", "cyy",
+                                                               "kxy", "kyx")}
+        ref = rotor("run", dict(base, sweep={"param": "speed", "values": [w]}, **brg(const)))
+        a = got["unbalance_response"]["lines"][0]["nodes"][0]
+        b = ref["unbalance_response"]["lines"][0]["nodes"][0]
+        same &= a["x_amp"][i] == b["x_amp"][0] and a["y_phase"][i] == b["y_phase"][0]
+    check(same, "hp's table not read at 1.3 x the reference speed")
+    plain = rotor("run", dict(base, **brg(hp)))
+    check(plain["unbalance_response"]["lines"][0]["nodes"][0]["x_amp"] !=
+          got["unbalance_response"]["lines"][0]["nodes"][0]["x_amp"], "speeds_of had no effect")
+    check("speeds_of" not in plain["request"]["model"]["bearings"]["bearing3"], plain["request"])
+    e = errors(dict(base, **brg(dict(hp, speeds_of="ip"))))
+    check("shaft" in e.get("/model/bearings/bearing3/speeds_of", ""), e)
+    e = errors(dict(base, **brg({"kxx": 1e6, "kyy": 1e6, "cxx": 0, "cyy": 0, "speeds_of": "hp"})))
+    check("speeds" in e.get("/model/bearings/bearing3/speeds_of", ""), e)
+
+
 def close(a, b, rel):
     return abs(a - b) <= rel * max(abs(a), abs(b), 1e-300)
 
