@@ -325,9 +325,9 @@ static rotor_status static_equilibrium(rotor_system *s, rotor_error *err)
     rotor_status st = ROTOR_OK;
     static_conns *sc = malloc(sizeof *sc);
     double *J = dense_alloc(n, n), *res = dense_alloc(n, 1), *dx = dense_alloc(n, 1),
-           *xt = dense_alloc(n, 1), *rt = dense_alloc(n, 1);
+           *xt = dense_alloc(n, 1), *rt = dense_alloc(n, 1), *xp = dense_alloc(n, 1);
     lapack_int *ipiv = malloc((size_t)n * sizeof *ipiv);
-    if (!sc || !J || !res || !dx || !xt || !rt || !ipiv) {
+    if (!sc || !J || !res || !dx || !xt || !rt || !xp || !ipiv) {
         st = rotor_fail(err, ROTOR_ENOMEM, "static_equilibrium", "out of memory");
         goto done;
     }
@@ -364,23 +364,53 @@ static rotor_status static_equilibrium(rotor_system *s, rotor_error *err)
                             rn, tol);
             goto done;
         }
-        static_residual(s, sc, x, res, J);
-        for (int i = 0; i < n; i++)
-            dx[i] = -res[i];
-        if (LAPACKE_dgesv(LAPACK_ROW_MAJOR, n, 1, J, n, ipiv, dx, 1) != 0) {
-            st = rotor_fail(err, ROTOR_ESINGULAR, "static_equilibrium",
-                            "singular tangent stiffness at iteration %d", it);
-            goto done;
-        }
-        double lambda = 1, rnt = 0;
-        for (int ls = 0; ls < 40; ls++) {
+        /* Newton's step, and where its line search finds no descent (a
+         * contact that opens or closes makes the tangent a poor model: a
+         * ball bearing with its balls free adds nothing to it) the step of
+         * the tangent with soft springs on the connections, stiffer each
+         * time (the start's 1e7 N/m, up to 1e11); failing all, the plain
+         * step's last trial as before */
+        double rnt = 0;
+        int descent = 0, plain = 0;
+        for (int reg = 0; reg <= 5 && !descent; reg++) {
+            double mu = reg == 0 ? 0 : 1e7 * pow(10, reg - 1);
+            static_residual(s, sc, x, res, J);
+            for (int k = 0; mu > 0 && k < sc->n; k++) {
+                double soft[4] = {mu, 0, 0, mu};
+                system_add_pair(J, n, sc->c[k].a, sc->c[k].b, soft);
+            }
             for (int i = 0; i < n; i++)
-                xt[i] = x[i] + lambda * dx[i];
+                dx[i] = -res[i];
+            if (LAPACKE_dgesv(LAPACK_ROW_MAJOR, n, 1, J, n, ipiv, dx, 1) != 0) {
+                if (reg < 5 && sc->n > 0)
+                    continue;
+                st = rotor_fail(err, ROTOR_ESINGULAR, "static_equilibrium",
+                                "singular tangent stiffness at iteration %d", it);
+                goto done;
+            }
+            double lambda = 1;
+            for (int ls = 0; ls < 40; ls++) {
+                for (int i = 0; i < n; i++)
+                    xt[i] = x[i] + lambda * dx[i];
+                static_residual(s, sc, xt, rt, NULL);
+                rnt = max_abs(rt, n);
+                if (rnt < rn || rnt <= tol) {
+                    descent = 1;
+                    break;
+                }
+                lambda *= 0.5;
+            }
+            if (!descent && reg == 0) {
+                memcpy(xp, xt, (size_t)n * sizeof *xp);   /* the plain step's last trial */
+                plain = 1;
+            }
+            if (sc->n == 0)
+                break;
+        }
+        if (!descent && plain) {
+            memcpy(xt, xp, (size_t)n * sizeof *xt);
             static_residual(s, sc, xt, rt, NULL);
             rnt = max_abs(rt, n);
-            if (rnt < rn || rnt <= tol)
-                break;
-            lambda *= 0.5;
         }
         memcpy(x, xt, (size_t)n * sizeof *x);
         rn = rnt;
@@ -430,6 +460,7 @@ done:
     free(dx);
     free(xt);
     free(rt);
+    free(xp);
     free(ipiv);
     return st;
 }

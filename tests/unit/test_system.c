@@ -164,6 +164,37 @@ static void test_cantilever_deflection_and_frequency(void **state)
 /* docs/model.md s6: residual below 1e-9 of the weight, computed here from the
  * parts (K x + bearing forces - gravity); and the supports carry exactly
  * the weight. */
+/* The largest force of K x - f_g + the connections' forces at the static
+ * state x of s (each connection that acts at rest); *nconn their count. */
+static double static_residual_of(const rotor_system *s, int *nconn)
+{
+    int n = s->n;
+    const double *x = rotor_system_static(s);
+    double *r = calloc((size_t)n, sizeof *r);
+    dense_matvec(s->K, n, n, x, r);
+    for (int i = 0; i < n; i++)
+        r[i] -= s->f_g[i];
+    rotor_conn c[ROTOR_MAX_CONNS];
+    int nc = conn_collect_all(s, NULL, 0, c, ROTOR_MAX_CONNS);
+    for (int k = 0; k < nc; k++) {
+        double z[2], F[2];
+        conn_relative(&c[k], x, z);
+        c[k].kind->force(&c[k], z, NULL, F, NULL, NULL);
+        r[c[k].a] += F[0];
+        r[c[k].a + 1] += F[1];
+        if (c[k].b >= 0) {
+            r[c[k].b] -= F[0];
+            r[c[k].b + 1] -= F[1];
+        }
+    }
+    double worst = 0;
+    for (int i = 0; i < n; i++)
+        worst = fmax(worst, fabs(r[i]));
+    free(r);
+    *nconn = nc;
+    return worst;
+}
+
 static void test_static_equilibrium_residual_and_balance(void **state)
 {
     (void)state;
@@ -172,28 +203,10 @@ static void test_static_equilibrium_residual_and_balance(void **state)
     rotor_system *s;
     rotor_error err;
     assert_int_equal(rotor_system_create(&m, &s, &err), ROTOR_OK);
-    int n = s->n;
     const double *x = rotor_system_static(s);
-    double *r = calloc((size_t)n, sizeof *r);
-    dense_matvec(s->K, n, n, x, r);
-    for (int i = 0; i < n; i++)
-        r[i] -= s->f_g[i];
-    /* the bearings' internal forces, each connection that acts at rest */
-    rotor_conn c[ROTOR_MAX_CONNS];
-    int nc = conn_collect_all(s, NULL, 0, c, ROTOR_MAX_CONNS);
+    int nc;
+    double weight = 10 * (20 + 20 + 4 + 4), worst = static_residual_of(s, &nc);
     assert_int_equal(nc, 2);
-    for (int k = 0; k < nc; k++) {
-        double z[2], F[2];
-        conn_relative(&c[k], x, z);
-        c[k].kind->force(&c[k], z, NULL, F, NULL, NULL);
-        r[c[k].a] += F[0];
-        r[c[k].a + 1] += F[1];
-        r[c[k].b] -= F[0];
-        r[c[k].b + 1] -= F[1];
-    }
-    double weight = 10 * (20 + 20 + 4 + 4), worst = 0;
-    for (int i = 0; i < n; i++)
-        worst = fmax(worst, fabs(r[i]));
     print_message("measured: static residual %.2e of the weight\n", worst / weight);
     if (worst > 1e-9 * weight)
         fail_msg("static residual %.3g N > 1e-9 of the weight %.3g N", worst, weight);
@@ -207,7 +220,6 @@ static void test_static_equilibrium_residual_and_balance(void **state)
     double k[4];
     rotor_system_bearing_tangent(s, 0, k);
     assert_true(k[3] > k[0] && k[0] > 0);   /* loaded in y: stiffer in y */
-    free(r);
     rotor_system_free(s);
 }
 
