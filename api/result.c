@@ -877,9 +877,24 @@ static void append_failures(builder *b, json_t *failures, const rotor_sweep *sw)
 
 /* A crossing's mode shape (docs/api.md): at every shaft node (the order of
  * campbell.shape_nodes) the x and y phasors of the eigenvector, scaled so
- * that the largest orbit semi-major axis is 1 and x at that node is real
- * and positive (y, where y is more than twice x there); each node's
+ * that the largest orbit semi-major axis is 1 and x at the first node of
+ * that size (to 1e-6) is real and positive (y, where y is more than twice
+ * x there); each node's
  * semi-major axis and whirl index as in the unbalance response. */
+/* The orbit semi-major axis of eigenvector v at node k of shaft s, with its
+ * x and y phasors (may be NULL). */
+static double node_major(const rotor_system *sys, const double *v, int s, int k,
+                         double complex *Xo, double complex *Yo)
+{
+    int d = rotor_dof_node(sys, s, k);
+    double complex X = v[2 * d] + I * v[2 * d + 1], Y = v[2 * d + 2] + I * v[2 * d + 3];
+    if (Xo)
+        *Xo = X;
+    if (Yo)
+        *Yo = Y;
+    return (cabs(X + I * Y) + cabs(X - I * Y)) / 2;
+}
+
 static json_t *mode_shape(builder *b, const rotor_system *sys, const double *v)
 {
     const rotor_model *md = rotor_system_model(sys);
@@ -894,18 +909,20 @@ static json_t *mode_shape(builder *b, const rotor_system *sys, const double *v)
     }
     if (!o || b->bad)
         return o;
-    /* the reference: the node of the largest semi-major axis */
-    double complex ref = 1;
+    /* the reference: the first node (shafts in order, then nodes) whose
+     * semi-major axis is the largest to 1e-6, so that a symmetric mode
+     * (its ends alike) is not referred to one end or the other by rounding */
     double top = 0;
     for (int s = 0; s < md->n_shafts; s++)
-        for (int k = 1; k <= md->shafts[s].n_elements + 1; k++) {
-            int d = rotor_dof_node(sys, s, k);
-            double complex X = v[2 * d] + I * v[2 * d + 1], Y = v[2 * d + 2] + I * v[2 * d + 3];
-            double major = (cabs(X + I * Y) + cabs(X - I * Y)) / 2;
-            if (major > top) {
-                top = major;
+        for (int k = 1; k <= md->shafts[s].n_elements + 1; k++)
+            top = fmax(top, node_major(sys, v, s, k, NULL, NULL));
+    double complex ref = 1;
+    int found = 0;
+    for (int s = 0; s < md->n_shafts && !found; s++)
+        for (int k = 1; k <= md->shafts[s].n_elements + 1 && !found; k++) {
+            double complex X, Y;
+            if ((found = node_major(sys, v, s, k, &X, &Y) >= (1 - 1e-6) * top))
                 ref = cabs(X) >= 0.5 * cabs(Y) ? X : Y;
-            }
         }
     double complex scale = top > 0 && cabs(ref) > 0 ? conj(ref) / cabs(ref) / top : 1;
     for (int s = 0; s < md->n_shafts; s++)

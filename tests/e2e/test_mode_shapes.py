@@ -15,6 +15,8 @@ isotropic bearings (simply supported, no disk):
   backward w^2 = EI k^4 / (rho A + 3 rho I k^2), k = j pi / L;
 - a circular whirl: every node's whirl index is +1 forward, -1 backward,
   and y = -i x (forward) or +i x (backward);
+- on the paper rotor a crossing's shape does not depend on the sweep's
+  grid, the conical pair's (two ends alike) included;
 - the CSV table campbell_shapes holds the document's numbers.
 
 Stdlib only; prints "N passed, N failed" last.
@@ -27,7 +29,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
-from harness import ROTOR, check, run as run_tests  # noqa: E402
+from harness import ROTOR, check, rotor_result, run as run_tests  # noqa: E402
 
 E, RHO, R, L, N = 2.1e11, 7850.0, 0.02, 1.0, 12
 
@@ -97,7 +99,8 @@ def test_shapes_are_sines():
     worst = 0
     for (j, fw), x in got.items():
         sh = x["shape"]
-        ref = max(range(len(nodes)), key=lambda i: sh["major"][i])
+        top = max(sh["major"])
+        ref = next(i for i in range(len(nodes)) if sh["major"][i] >= (1 - 1e-6) * top)
         sign = 1 if math.sin(j * math.pi * nodes[ref]["z"] / L) > 0 else -1
         for i, nd in enumerate(nodes):
             s = sign * math.sin(j * math.pi * nd["z"] / L)
@@ -106,10 +109,33 @@ def test_shapes_are_sines():
                         abs(sh["y_im"][i] - (-s if fw else s)))
             if abs(s) > 0.1:
                 check(abs(sh["whirl_index"][i] - (1 if fw else -1)) < 1e-6, (j, fw, sh))
-        check(abs(sh["major"][ref] - 1) < 1e-15 and sh["x_re"][ref] > 0, sh)
+        check(abs(top - 1) < 1e-15 and sh["x_re"][ref] > 0, sh)
     print("measured: four bending shapes against sin(j pi z / L): largest difference %.1e "
           "(of 1)" % worst)
     check(worst <= 1e-4, worst)
+
+
+def test_shape_is_the_crossings_not_the_grids():
+    """The paper rotor (ball bearings at their static tangent, gyroscopic
+    disks): each crossing's shape from a 100 rad/s sweep equals the one
+    from a sweep of two speeds 0.01 rad/s either side of it, whatever the
+    grid, including the conical pair whose two ends are alike (the
+    reference node is the first of the largest, not the one rounding
+    makes largest)."""
+    c = rotor_result({"analysis": "campbell",
+                      "sweep": {"param": "speed", "from": 0, "to": 3000, "step": 100}})["campbell"]
+    worst = 0
+    for x in c["crossings"][:4]:
+        v = x["speed"]
+        t = rotor_result({"analysis": "campbell",
+                          "sweep": {"param": "speed", "values": [v - 0.01, v + 0.01]}})["campbell"]
+        y = min(t["crossings"], key=lambda q: abs(q["speed"] - v))
+        check(abs(y["speed"] / v - 1) < 1e-9 and y["whirl"] == x["whirl"], (x["speed"], y["speed"]))
+        worst = max(worst, max(abs(a - b) for k in ("x_re", "x_im", "y_re", "y_im")
+                               for a, b in zip(x["shape"][k], y["shape"][k])))
+    print("measured: paper rotor, four crossings' shapes from a 100 rad/s grid and a 0.02 rad/s "
+          "bracket: largest difference %.1e" % worst)
+    check(worst <= 1e-8, worst)
 
 
 def test_csv_table_is_the_document():
