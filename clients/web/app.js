@@ -765,7 +765,7 @@ function chart(kind, opts) {
       class: 'stator' }, g);
   }
   for (const m of opts.markers || []) {
-    svgEl('circle', { cx: X(m.x), cy: Y(m.y), r: 4, fill: '#d62728' }, plot);
+    svgEl('circle', { cx: X(m.x), cy: Y(m.y), r: 4, fill: '#d62728', class: 'marker', 'data-x': m.x, 'data-y': m.y }, plot);
     const right = X(m.x) > L + pw - 40;
     svgEl('text', { x: X(m.x) + (right ? -5 : 5), y: Y(m.y) + 14, fill: '#d62728',
       'text-anchor': right ? 'end' : 'start' }, plot).textContent = m.label;
@@ -1313,6 +1313,9 @@ function unbalanceCharts(r) {
   const amp = chart('unbalance_response', {
     title: 'Unbalance response: ' + conditions(r), xlabel: 'speed Ω (rad/s)', ylabel: 'orbit semi-major axis (µm)',
     series: major, logY: true, xrange,
+    // each node's resonance peaks (found between the speeds) with API 684's amplification factor
+    markers: lines.flatMap(l => (l.nodes || []).flatMap(e => (e.peaks || []).map(p => ({ x: p.speed, y: p.amplitude * UM,
+      label: p.amplification_factor === null ? '' : `AF ${fmt(p.amplification_factor)}` })))),
     failed: (u.failures || []).map(f => ({ value: f.value, text: failureText(f, 'speed') })),
     failedLabel: `failed (${(u.failures || []).length} of ${speeds.length})`,
   });

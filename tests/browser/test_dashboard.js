@@ -228,6 +228,9 @@ async function main() {
       bodeInfo.labels.includes('orbit semi-major axis (µm)') && bodeInfo.labels.includes('speed Ω (rad/s)') &&
       bodeInfo.labels.some(l => /^Unbalance response: speed Ω swept 300…900 rad\/s \(3 points\) · pitch, G = 5$/.test(l)),
       JSON.stringify(bodeInfo));
+    const bodeMarks = await bode.evaluate(s => [...s.querySelectorAll('circle.marker')].map(c => [Number(c.dataset.x), c.nextSibling.textContent]));
+    check('the Bode plot marks each node\'s resonance peak between the speeds, with its amplification factor',
+      bodeMarks.length === 2 && bodeMarks.every(([x, t]) => x % 300 !== 0 && /^AF [0-9.]+$/.test(t)), JSON.stringify(bodeMarks));
     check('with the phase of x beside it', await page.$eval('#plots svg[data-kind=unbalance-phase]',
       s => s.dataset.points === '6' && s.dataset.series === '2'));
     const ubCsv = await page.$$eval('#csv-table option', os => os.map(o => o.value).join(' '));

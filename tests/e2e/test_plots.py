@@ -461,6 +461,14 @@ def test_unbalance_bode_plot_png_and_pdf():
         check(np.allclose(amp[0].get_ydata(), np.array(e["major"]) * 1e6), amp[0].get_ydata())
         check(np.allclose(ph[0].get_ydata(), np.unwrap(e["x_phase"]) * 180 / np.pi),
               (ph[0].get_ydata(), e["x_phase"]))
+        # each resonance peak marked where the document puts it, with its band
+        check(len(e["peaks"]) >= 1, e["peaks"])
+        for k, pk in enumerate(e["peaks"]):
+            mk = by_gid(fig, "bode-1x-%s-peak-%d" % (e["node"], k))
+            band = by_gid(fig, "bode-1x-%s-band-%d" % (e["node"], k))
+            check(len(mk) == 1 and list(mk[0].get_xdata()) == [pk["speed"]] and
+                  list(mk[0].get_ydata()) == [pk["amplitude"] * 1e6], (mk, pk))
+            check(len(band) == 1 and list(band[0].get_xdata()) == pk["half_power"], (band, pk))
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     check(labels == ["disk1 (shaft node 2)", "bearing1 (shaft node 1)"], labels)
     check(legend_outside(fig, ax), "Bode legend inside")

@@ -528,8 +528,10 @@ def unbalance_response(result, nodes=None, unwrap=True, figsize=(9, 6.5)):
     output node's orbit ellipse (µm, log scale) and, below, the phase of
     its x motion (x(t) = x_amp cos(w t + x_phase), degrees; unwrap=False
     for the daemon's -180..180) against speed; one curve per node (colour)
-    and excitation line (line style; "1x" alone for one shaft).  nodes
-    limits the curves; failed speeds are marked with their reasons."""
+    and excitation line (line style; "1x" alone for one shaft), each
+    resonance peak marked with its half-power band and amplification
+    factor.  nodes limits the curves; failed speeds are marked with their
+    reasons."""
     r = Result(result)
     u = r["unbalance_response"]
     speeds = list(u["speeds"])
@@ -549,6 +551,19 @@ def unbalance_response(result, nodes=None, unwrap=True, figsize=(9, 6.5)):
             gid = "bode-%s-%s" % (ln.get("label", li), e["node"])
             major = [math.nan if v is None or v <= 0 else v * UM for v in e["major"]]
             ax.plot(speeds, major, style, color=colour, lw=1.1, label=lab, gid=gid)
+            # its resonance peaks (found between the speeds), with the
+            # half-power band and API 684's amplification factor
+            for k, pk in enumerate(e.get("peaks") or []):
+                ax.plot([pk["speed"]], [pk["amplitude"] * UM], "v", color=colour, ms=5,
+                        gid="%s-peak-%d" % (gid, k))
+                hp = pk.get("half_power") or [None, None]
+                if None not in hp:
+                    ax.plot(hp, [pk["amplitude"] * UM / math.sqrt(2)] * 2, "-", color=colour,
+                            lw=0.8, alpha=0.6, gid="%s-band-%d" % (gid, k))
+                if pk.get("amplification_factor") is not None:
+                    ax.annotate("AF %.3g" % pk["amplification_factor"],
+                                (pk["speed"], pk["amplitude"] * UM), textcoords="offset points",
+                                xytext=(4, 4), fontsize="x-small", color=colour)
             # the phase is undefined where x does not move (at rest)
             phase = [None if p is None or not a else p for p, a in zip(e["x_phase"], e["x_amp"])]
             ph = unwrap_degrees(phase) if unwrap else                 [math.nan if p is None else math.degrees(p) for p in phase]
