@@ -1363,8 +1363,10 @@ api_status api_result_build(api_job *job, double wall_s, char **result, char **p
     if (job->sweep)
         sweep_stats(&b, doc, job->sweep);
     json_t *stats = json_object_get(doc, "stats");
-    if (stats)
+    if (stats) {
         set(&b, stats, "wall_s", num(&b, isfinite(wall_s) ? wall_s : 0, "stats.wall_s"));
+        set(&b, stats, "engine", json_string(api_engine_id()));   /* the result's provenance */
+    }
     if (b.bad && b.where[0]) {
         char detail[160];
         snprintf(detail, sizeof detail, "a number in %s is not finite", b.where);
