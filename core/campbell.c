@@ -301,8 +301,8 @@ static int find_crossings(rotor_campbell *c, refiner *rf, double ratio, rotor_cr
             x->whirl = w0 + u * (w1 - w0);
             x->forward = c->forward[b];
             x->refined = refine_crossing(rf, b, s, ratio, &x->speed, &x->whirl);
-            x->shape = shape_add(c, x->refined ? rf->best : branch_vector(rf, b, u < 0.5 ? s : s + 1),
-                                 rf->n);
+            const double *v = x->refined ? rf->best : branch_vector(rf, b, u < 0.5 ? s : s + 1);
+            x->shape = shape_add(c, v, rf->n);
             if (x->shape < 0)
                 return -1;
         }
