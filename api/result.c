@@ -881,18 +881,18 @@ static void append_failures(builder *b, json_t *failures, const rotor_sweep *sw)
  * that size (to 1e-6) is real and positive (y, where y is more than twice
  * x there); each node's
  * semi-major axis and whirl index as in the unbalance response. */
-/* The orbit semi-major axis of eigenvector v at node k of shaft s, with its
- * x and y phasors (may be NULL). */
-static double node_major(const rotor_system *sys, const double *v, int s, int k,
-                         double complex *Xo, double complex *Yo)
+/* The x and y phasors {x re, x im, y re, y im} of eigenvector v (interleaved
+ * re, im per DOF) at node k of shaft s, times scale. */
+static void node_phasors(const rotor_system *sys, const double *v, int s, int k,
+                         double complex scale, double ph[4])
 {
     int d = rotor_dof_node(sys, s, k);
-    double complex X = v[2 * d] + I * v[2 * d + 1], Y = v[2 * d + 2] + I * v[2 * d + 3];
-    if (Xo)
-        *Xo = X;
-    if (Yo)
-        *Yo = Y;
-    return (cabs(X + I * Y) + cabs(X - I * Y)) / 2;
+    double complex X = (v[2 * d] + I * v[2 * d + 1]) * scale,
+                   Y = (v[2 * d + 2] + I * v[2 * d + 3]) * scale;
+    ph[0] = creal(X);
+    ph[1] = cimag(X);
+    ph[2] = creal(Y);
+    ph[3] = cimag(Y);
 }
 
 static json_t *mode_shape(builder *b, const rotor_system *sys, const double *v)
@@ -912,27 +912,27 @@ static json_t *mode_shape(builder *b, const rotor_system *sys, const double *v)
     /* the reference: the first node (shafts in order, then nodes) whose
      * semi-major axis is the largest to 1e-6, so that a symmetric mode
      * (its ends alike) is not referred to one end or the other by rounding */
-    double top = 0;
+    double top = 0, ph[4];
     for (int s = 0; s < md->n_shafts; s++)
-        for (int k = 1; k <= md->shafts[s].n_elements + 1; k++)
-            top = fmax(top, node_major(sys, v, s, k, NULL, NULL));
+        for (int k = 1; k <= md->shafts[s].n_elements + 1; k++) {
+            node_phasors(sys, v, s, k, 1, ph);
+            top = fmax(top, rotor_orbit_ellipse(ph, NULL, NULL));
+        }
     double complex ref = 1;
     int found = 0;
     for (int s = 0; s < md->n_shafts && !found; s++)
         for (int k = 1; k <= md->shafts[s].n_elements + 1 && !found; k++) {
-            double complex X, Y;
-            if ((found = node_major(sys, v, s, k, &X, &Y) >= (1 - 1e-6) * top))
+            node_phasors(sys, v, s, k, 1, ph);
+            double complex X = ph[0] + I * ph[1], Y = ph[2] + I * ph[3];
+            if ((found = rotor_orbit_ellipse(ph, NULL, NULL) >= (1 - 1e-6) * top))
                 ref = cabs(X) >= 0.5 * cabs(Y) ? X : Y;
         }
     double complex scale = top > 0 && cabs(ref) > 0 ? conj(ref) / cabs(ref) / top : 1;
     for (int s = 0; s < md->n_shafts; s++)
         for (int k = 1; k <= md->shafts[s].n_elements + 1; k++) {
-            int d = rotor_dof_node(sys, s, k);
-            double complex X = (v[2 * d] + I * v[2 * d + 1]) * scale,
-                           Y = (v[2 * d + 2] + I * v[2 * d + 3]) * scale;
-            double r1 = cabs(X + I * Y) / 2, r2 = cabs(X - I * Y) / 2, sum = r1 * r1 + r2 * r2;
-            double val[6] = {creal(X), cimag(X), creal(Y), cimag(Y), r1 + r2,
-                             sum > 0 ? (r1 * r1 - r2 * r2) / sum : 0};
+            double val[6];
+            node_phasors(sys, v, s, k, scale, val);
+            val[4] = rotor_orbit_ellipse(val, NULL, &val[5]);
             for (int c = 0; c < 6; c++)
                 append(b, col[c], num(b, val[c], "campbell.crossings.shape"));
         }
@@ -1157,16 +1157,15 @@ static void unbalance_section(builder *b, json_t *doc, const api_job *job, json_
                 } else {
                     const double *ph = r->phasors + 4 * ((size_t)l * r->n_nodes + k);
                     double complex X = ph[0] + I * ph[1], Y = ph[2] + I * ph[3];
-                    /* x + iy = (X + iY)/2 e^{iwt} + conj(X - iY)/2 e^{-iwt} */
-                    double r1 = cabs(X + I * Y) / 2, r2 = cabs(X - I * Y) / 2;
-                    double w = ratios[l] * rotor_sweep_value(sw, i), sum = r1 * r1 + r2 * r2;
+                    double w = ratios[l] * rotor_sweep_value(sw, i), whirl;
                     v[0] = cabs(X);
                     v[1] = v[0] > 0 ? carg(X) : 0;
                     v[2] = cabs(Y);
                     v[3] = v[2] > 0 ? carg(Y) : 0;
-                    v[4] = r1 + r2;
-                    v[5] = fabs(r1 - r2);
-                    v[6] = sum > 0 ? (w < 0 ? -1 : 1) * (r1 * r1 - r2 * r2) / sum : 0;
+                    v[4] = rotor_orbit_ellipse(ph, &v[5], &whirl);
+                    /* against the reference spin when the line turns backwards
+                     * (a node at rest: 0) */
+                    v[6] = v[4] == 0 ? 0 : (w < 0 ? -1 : 1) * whirl;
                 }
                 for (int c = 0; c < 7; c++)
                     append(b, col[c], num_or_null(b, v[c], "unbalance_response.lines"));

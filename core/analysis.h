@@ -255,9 +255,12 @@ const rotor_system *rotor_sweep_system(const rotor_sweep *sw);
 
 /* ---- resonance peaks of a finished unbalance-response sweep ----------------- */
 
-/* The major semi-axis of the orbit ellipse of phasors {x re, x im, y re,
- * y im} [m]. */
-double rotor_orbit_major(const double ph[4]);
+/* The orbit ellipse of phasors {x re, x im, y re, y im} (x(t) = Re(X
+ * e^{iwt}), the same for y, w > 0): its semi-major axis (returned) and
+ * semi-minor axis [m], and its whirl index (r+^2 - r-^2) / (r+^2 + r-^2)
+ * of its forward and backward circles (+1 a circle turning as the phase
+ * runs, -1 against it, 0 a line).  minor, whirl may be NULL. */
+double rotor_orbit_ellipse(const double ph[4], double *minor, double *whirl);
 
 typedef struct rotor_unbalance_peak {
     double speed;          /* reference speed of the local maximum [rad/s] */

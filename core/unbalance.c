@@ -172,11 +172,16 @@ rotor_status unbalance_phasor(const rotor_system *sys, const rotor_run *run, dou
     return st;
 }
 
-double rotor_orbit_major(const double ph[4])
+double rotor_orbit_ellipse(const double ph[4], double *minor, double *whirl)
 {
     double complex X = ph[0] + I * ph[1], Y = ph[2] + I * ph[3];
     /* x + iy = (X + iY)/2 e^{iwt} + conj(X - iY)/2 e^{-iwt} */
-    return (cabs(X + I * Y) + cabs(X - I * Y)) / 2;
+    double r1 = cabs(X + I * Y) / 2, r2 = cabs(X - I * Y) / 2, sum = r1 * r1 + r2 * r2;
+    if (minor)
+        *minor = fabs(r1 - r2);
+    if (whirl)
+        *whirl = sum > 0 ? (r1 * r1 - r2 * r2) / sum : 0;
+    return r1 + r2;
 }
 
 /* ---- resonance peaks (docs/model.md s10) ------------------------------------
@@ -196,7 +201,7 @@ static double grid_major(const rotor_sweep *sw, int i, int line, int node)
     const rotor_point_result *r = rotor_sweep_result(sw, i);
     if (r->status != ROTOR_OK || line >= r->n_lines || node >= r->n_nodes)
         return NAN;
-    return rotor_orbit_major(r->phasors + 4 * ((size_t)line * r->n_nodes + node));
+    return rotor_orbit_ellipse(r->phasors + 4 * ((size_t)line * r->n_nodes + node), NULL, NULL);
 }
 
 static double curve_at(peak_curve *c, double W)
@@ -211,7 +216,7 @@ static double curve_at(peak_curve *c, double W)
         c->failed = 1;
         return NAN;
     }
-    return rotor_orbit_major(ph);
+    return rotor_orbit_ellipse(ph, NULL, NULL);
 }
 
 /* The largest A in [a, b] by Brent's method (golden section and parabolic

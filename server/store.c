@@ -501,8 +501,8 @@ int store_get(store *st, const char *id, srv_job_view *v)
 }
 
 /* A one-row lookup: the row's column 0 (and 1 into second) as text. */
-static int find_one(store *st, int q, const char *a, const char *b, char *first, size_t n1,
-                    char *second, size_t n2)
+static int find_one(store *st, int q, const char *a, const char *b, const char *c,
+                    char *first, size_t n1, char *second, size_t n2)
 {
     int ret = STORE_NOTFOUND;
     pthread_mutex_lock(&st->lock);
@@ -510,8 +510,8 @@ static int find_one(store *st, int q, const char *a, const char *b, char *first,
     bind_text(s, 1, a);
     if (b != NULL)
         bind_text(s, 2, b);
-    if (q == Q_CACHED_OWN || q == Q_CACHED_ANY)
-        bind_text(s, 3, st->engine);   /* NULL matches nothing */
+    if (c != NULL)
+        bind_text(s, 3, c);
     int rc = sqlite3_step(s);
     if (rc == SQLITE_ROW) {
         copy_col(s, 0, first, n1);
@@ -549,12 +549,12 @@ int store_request_text(store *st, const char *id, char **text)
 
 int store_find_idem(store *st, const char *owner, const char *key, char *id, char *hash)
 {
-    return find_one(st, Q_IDEM, owner, key, id, SRV_ID_LEN + 1, hash, 65);
+    return find_one(st, Q_IDEM, owner, key, NULL, id, SRV_ID_LEN + 1, hash, 65);
 }
 
 int store_find_active(store *st, const char *owner, const char *hash, char *id)
 {
-    return find_one(st, Q_ACTIVE_HASH, owner, hash, id, SRV_ID_LEN + 1, NULL, 0);
+    return find_one(st, Q_ACTIVE_HASH, owner, hash, NULL, id, SRV_ID_LEN + 1, NULL, 0);
 }
 
 int store_set_engine(store *st, const char *engine)
@@ -571,11 +571,14 @@ int store_set_engine(store *st, const char *engine)
 
 int store_find_cached(store *st, const char *owner, const char *hash, char *id)
 {
-    int rc = owner != NULL ? find_one(st, Q_CACHED_OWN, hash, owner, id, SRV_ID_LEN + 1,
-                                      NULL, 0)
+    /* ?3, the engine: set once before the workers start; an unbound
+     * parameter is NULL, which matches nothing */
+    const char *engine = st->engine;
+    int rc = owner != NULL ? find_one(st, Q_CACHED_OWN, hash, owner, engine, id,
+                                      SRV_ID_LEN + 1, NULL, 0)
                            : STORE_NOTFOUND;
     if (rc == STORE_NOTFOUND)
-        rc = find_one(st, Q_CACHED_ANY, hash, NULL, id, SRV_ID_LEN + 1, NULL, 0);
+        rc = find_one(st, Q_CACHED_ANY, hash, NULL, engine, id, SRV_ID_LEN + 1, NULL, 0);
     return rc;
 }
 

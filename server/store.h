@@ -80,7 +80,8 @@ int store_find_idem(store *st, const char *owner, const char *key, char *id, cha
 /* The owner's accepted or running job with this request hash. */
 int store_find_active(store *st, const char *owner, const char *hash, char *id);
 /* The engine the jobs finished from now on were computed by (copied; NULL:
- * none, and nothing is found in the cache). */
+ * none, and nothing is found in the cache).  Once, before the store is
+ * used by more than one thread (rotord's main, before the workers). */
 int store_set_engine(store *st, const char *engine);
 /* A successful job with this request hash whose result the engine set
  * with store_set_engine computed: the owner's own first (newest), else

@@ -514,7 +514,7 @@ static double major_at(const rotor_system *s, double W)
     double ph[4] = {Xr[o], Xi[o], Xr[o + 1], Xi[o + 1]};
     free(Xr);
     free(Xi);
-    return rotor_orbit_major(ph);
+    return rotor_orbit_ellipse(ph, NULL, NULL);
 }
 
 /* Test 5d: an unbalance response's peaks (rotor_unbalance_peaks) on a
