@@ -108,13 +108,18 @@ static int builds_per_point(const api_request *req)
 
 /* The crossings' root finds run after the sweep, in one piece that cannot
  * be cancelled: they get the eigenproblems that fit in its cap. */
+/* A trial speed's system build, where bearing tables change the model with
+ * speed (0 otherwise). */
+static double trial_build_s(const api_request *req, double dof)
+{
+    return tabulated(&req->base.model) ? BUILD_S_BASE + BUILD_S_PER_DOF3 * dof * dof * dof : 0;
+}
+
 int api_campbell_refine_evals(const api_request *req)
 {
     double dof, ch;
     model_size(&req->base.model, &dof, &ch);
-    double trial = campbell_speed_s(dof) +
-                   (tabulated(&req->base.model) ? BUILD_S_BASE + BUILD_S_PER_DOF3 * dof * dof * dof
-                                                : 0);
+    double trial = campbell_speed_s(dof) + trial_build_s(req, dof);
     return (int)min2(floor(API_MAX_UNCANCELLABLE_S / trial), CAMPBELL_REFINE_MAX);
 }
 
@@ -123,8 +128,7 @@ int api_campbell_refine_evals(const api_request *req)
  * build too where the model changes with speed). */
 static double unbalance_solve_s(const api_request *req, double dof)
 {
-    return CAMPBELL_S_BASE + UNBALANCE_S_PER_DOF3 * dof * dof * dof +
-           (tabulated(&req->base.model) ? BUILD_S_BASE + BUILD_S_PER_DOF3 * dof * dof * dof : 0);
+    return CAMPBELL_S_BASE + UNBALANCE_S_PER_DOF3 * dof * dof * dof + trial_build_s(req, dof);
 }
 
 int api_unbalance_peak_solves(const api_request *req)
