@@ -39,7 +39,13 @@ ends. ROSS's nodes count from 0, rotord's from 1.
   at 0 and 4000 rev/min, to one unit of the printed last digit. 5.9.5's third pair is
   damped at zeta = 0.66: it appears with sweep.max_zeta 0.9 (the default
   0.5 drops it, docs/api.md); its natural frequency is |lambda| =
-  freq / sqrt(1 - zeta^2).
+  freq / sqrt(1 - zeta^2). Also 5.9.3 (kyy = 0.2 MN/m, "mixed modes") at
+  4000 rev/min, whose frequencies ROSS's test lists in Hz but compares after
+  dividing by 2 pi with rtol 1, and 5.9.4 (cross-coupled bearings): ROSS
+  builds it with kxy = 0.5 MN/m alone and compares at 4000 rev/min with
+  rtol 1, which no model fails; the six printed frequencies are those of
+  the symmetric coupling kxy = kyx = 0.5 MN/m (a bearing of principal
+  stiffnesses 1.5 and 0.5 MN/m at 45 degrees) at rest, every digit.
 
 Stdlib only."""
 import math
@@ -192,13 +198,19 @@ def close_to_printed(got, printed):
 def test_friswell_examples():
     w4000 = 4000 * math.pi / 30
     two = {"d1": disk(0.28, 3), "d2": disk(0.35, 5)}
-    cases = [  # name, disks, (kxx, kyy), c, bearing nodes, max_zeta, Hz, at 0, at 4000
+    # name, disks, (kxx, kyy[, kxy = kyx]), c, bearing nodes, max_zeta, Hz, at 0, at 4000
+    # (None: the book's example gives no figures at that speed)
+    cases = [
         ("5.9.1", two, (1e6, 1e6), 0, (1, 7), None, False,
          [86.66, 86.66, 274.31, 274.31, 716.78, 716.78],
          [85.39, 87.80, 251.78, 294.71, 600.18, 827.08]),
         ("5.9.2", {"d1": disk(0.28, 3), "d2": disk(0.35, 5)}, (1e6, 8e5), 0, (1, 7), None, False,
          [82.65, 86.66, 254.52, 274.31, 679.49, 716.79],
          [82.33, 86.86, 239.64, 287.25, 583.49, 806.89]),
+        ("5.9.3", two, (1e6, 2e5), 0, (1, 7), None, True, None,
+         [8.545, 13.77, 22.35, 44.06, 78.76, 120.4]),
+        ("5.9.4", two, (1e6, 1e6, 5e5), 0, (1, 7), None, True,
+         [11.66, 14.80, 33.97, 49.19, 97.97, 126.61], None),
         ("5.9.5", two, (1e6, 1e6), 3e3, (1, 7), 0.9, True,
          [13.89, 13.89, 46.54, 46.54, 103.22, 103.22],
          [13.68, 14.07, 41.98, 50.65, 104.25, 105.66]),
@@ -212,11 +224,15 @@ def test_friswell_examples():
         mdl = model(6, disks, k[0], k[1])
         for b, node in zip(("b1", "b2"), nodes):
             mdl["bearings"][b].update({"node": node, "cxx": c, "cyy": c})
+            if len(k) == 3:
+                mdl["bearings"][b].update({"kxy": k[2], "kyx": k[2]})
         sweep = {"param": "speed", "values": [0, w4000]}
         if max_zeta:
             sweep["max_zeta"] = max_zeta
         r = run({"analysis": "campbell", "preset": "none", "model": mdl, "sweep": sweep})
         for j, book in enumerate((at0, at4000)):
+            if book is None:
+                continue
             modes = sorted((m["freq"][j], m["zeta"][j]) for m in r["campbell"]["modes"]
                            if m["freq"][j] is not None)[:6]
             scale = 1 / (2 * math.pi) if hz else 1
@@ -235,9 +251,9 @@ def test_friswell_examples():
              "sweep": {"param": "speed", "values": [0]}})
     f = sorted(m["freq"][0] / (2 * math.pi) for m in r["campbell"]["modes"])
     check(not any(abs(x - 103.22) < 1 for x in f), f)
-    print("measured: Friswell 5.9.1, 5.9.2, 5.9.5, 5.9.9 at 0 and 4000 rev/min: all 48 "
-          "frequencies and 5.9.5's 12 natural frequencies within one unit of the printed "
-          "last digit")
+    print("measured: Friswell 5.9.1, 5.9.2, 5.9.5, 5.9.9 at 0 and 4000 rev/min, 5.9.3 at "
+          "4000 and 5.9.4 at rest: all 60 frequencies and 5.9.5's 12 natural frequencies "
+          "within one unit of the printed last digit")
 
 
 if __name__ == "__main__":
