@@ -514,9 +514,9 @@ static table_status table_waterfall(FILE *f, const json_t *doc)
     return TABLE_OK;
 }
 
-/* campbell: mode, whirl, speed [rad/s], freq [rad/s], zeta, whirl_index.
- * One row per (branch, speed); empty freq/zeta where the branch has no
- * mode at that speed. */
+/* campbell: mode, whirl, speed [rad/s], freq [rad/s], zeta, log_dec,
+ * whirl_index.  One row per (branch, speed); empty freq/zeta/log_dec where
+ * the branch has no mode at that speed. */
 static table_status table_campbell(FILE *f, const json_t *doc)
 {
     const json_t *c = json_object_get(doc, "campbell");
@@ -525,12 +525,12 @@ static table_status table_campbell(FILE *f, const json_t *doc)
     if (!f)
         return TABLE_OK;
     const json_t *speeds = array_member(c, "speeds");
-    fputs("mode,whirl,speed [rad/s],freq [rad/s],zeta,whirl_index\n", f);
+    fputs("mode,whirl,speed [rad/s],freq [rad/s],zeta,log_dec,whirl_index\n", f);
     size_t m;
     const json_t *mode;
     json_array_foreach(array_member(c, "modes"), m, mode) {
         const json_t *fr = array_member(mode, "freq"), *z = array_member(mode, "zeta"),
-                     *wi = array_member(mode, "whirl_index");
+                     *ld = array_member(mode, "log_dec"), *wi = array_member(mode, "whirl_index");
         for (size_t i = 0; i < json_array_size(speeds); i++) {
             fprintf(f, "%zu,", m);
             put_text(f, str_member(mode, "whirl"));
@@ -541,7 +541,43 @@ static table_status table_campbell(FILE *f, const json_t *doc)
             sep(f);
             put_json(f, json_array_get(z, i));
             sep(f);
+            put_json(f, json_array_get(ld, i));
+            sep(f);
             put_json(f, json_array_get(wi, i));
+            eol(f);
+        }
+    }
+    return TABLE_OK;
+}
+
+/* campbell_crossings: line, ratio, crossing, speed [rad/s], mode, whirl,
+ * whirl_index, zeta, log_dec, refined.  One row per crossing of each
+ * excitation line (campbell.lines; a document without lines: the 1x
+ * crossings). */
+static table_status table_campbell_crossings(FILE *f, const json_t *doc)
+{
+    const json_t *c = json_object_get(doc, "campbell");
+    if (!json_is_object(c))
+        return TABLE_ABSENT;
+    if (!f)
+        return TABLE_OK;
+    static const char *const cols[] = {"speed", "mode", "whirl", "whirl_index", "zeta",
+                                       "log_dec", "refined"};
+    fputs("line,ratio,crossing,speed [rad/s],mode,whirl,whirl_index,zeta,log_dec,refined\n", f);
+    const json_t *lines = array_member(c, "lines"), *line, *x;
+    size_t n = json_array_size(lines), l, i;
+    for (l = 0; l < (n ? n : 1); l++) {
+        line = n ? json_array_get(lines, l) : NULL;
+        json_array_foreach(array_member(line ? line : c, "crossings"), i, x) {
+            if (line) {
+                put_text(f, str_member(line, "label"));
+                sep(f);
+                put_json(f, json_object_get(line, "ratio"));
+            } else {
+                fputs("1x,1", f);
+            }
+            fprintf(f, ",%zu", i);
+            put_members(f, x, cols, sizeof cols / sizeof cols[0]);
             eol(f);
         }
     }
@@ -909,6 +945,7 @@ static const struct {
     {"bifurcation_points", table_bifurcation_points}, {"multipliers", table_multipliers},
     {"lyapunov", table_lyapunov}, {"unbalance_response", table_unbalance},
     {"unbalance_peaks", table_unbalance_peaks}, {"campbell_shapes", table_campbell_shapes},
+    {"campbell_crossings", table_campbell_crossings},
 };
 #define N_TABLES (sizeof tables / sizeof tables[0])
 

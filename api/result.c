@@ -956,6 +956,14 @@ static json_t *shape_nodes(builder *b, const rotor_model *md)
     return arr;
 }
 
+/* The logarithmic decrement of a mode of damping ratio z: the log of the
+ * ratio of successive peaks of its free decay, 2 pi z / sqrt(1 - z^2)
+ * (negative for a growing mode); NAN (null) for |z| >= 1, no oscillation. */
+static double log_dec(double z)
+{
+    return fabs(z) < 1 ? 2 * M_PI * z / sqrt(1 - z * z) : NAN;
+}
+
 static void crossing_list(builder *b, json_t *arr, const rotor_crossing *cr, int n,
                           const rotor_campbell *c, const rotor_system *sys)
 {
@@ -969,6 +977,8 @@ static void crossing_list(builder *b, json_t *arr, const rotor_crossing *cr, int
         set(b, x, "mode", json_integer(cr[i].branch));
         set(b, x, "whirl_index", num(b, cr[i].whirl, "campbell.crossings"));
         set(b, x, "whirl", json_string(cr[i].forward ? "forward" : "backward"));
+        set(b, x, "zeta", num_or_null(b, cr[i].zeta, "campbell.crossings"));
+        set(b, x, "log_dec", num_or_null(b, log_dec(cr[i].zeta), "campbell.crossings"));
         set(b, x, "refined", json_boolean(cr[i].refined));
         if (cr[i].shape >= 0 && cr[i].shape < c->n_shapes)
             set(b, x, "shape", mode_shape(b, sys, c->shapes + (size_t)cr[i].shape * 2 * dof));
@@ -1005,15 +1015,17 @@ static void campbell_section(builder *b, json_t *doc, const api_job *job, json_t
         append(b, modes, md);
         if (!md)
             break;
-        json_t *f = new_array(b), *z = new_array(b), *w = new_array(b);
+        json_t *f = new_array(b), *z = new_array(b), *ld = new_array(b), *w = new_array(b);
         set(b, md, "freq", f);
         set(b, md, "zeta", z);
+        set(b, md, "log_dec", ld);
         set(b, md, "whirl_index", w);
         set(b, md, "whirl", json_string(c.forward[k] ? "forward" : "backward"));
-        for (int i = 0; f && z && w && i < n; i++) {
+        for (int i = 0; f && z && ld && w && i < n; i++) {
             size_t cell = (size_t)k * (size_t)n + (size_t)i;
             append(b, f, num_or_null(b, c.freq[cell], "campbell.modes"));
             append(b, z, num_or_null(b, c.zeta[cell], "campbell.modes"));
+            append(b, ld, num_or_null(b, log_dec(c.zeta[cell]), "campbell.modes"));
             append(b, w, num_or_null(b, c.whirl[cell], "campbell.modes"));
         }
     }

@@ -289,6 +289,7 @@ typedef struct rotor_crossing {
     double speed;       /* where the branch frequency equals the speed [rad/s] */
     int branch;
     double whirl;       /* whirl indicator at the crossing */
+    double zeta;        /* the mode's damping ratio there */
     int forward;        /* the branch's label */
     int refined;        /* 1: speed found by a root find on the eigenvalue
                            (rotor_campbell_track); 0: interpolated linearly */

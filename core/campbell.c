@@ -183,9 +183,10 @@ static const double *branch_vector(const refiner *rf, int b, int s)
     return rotor_sweep_result(rf->sw, s)->vecs + (size_t)k * 2 * rf->n;
 }
 
-/* Branch b's crossing of freq = ratio x speed between sweep speeds s and
- * s + 1 by regula falsi; 1 with *speed and *whirl when refined. */
-static int refine_crossing(refiner *rf, int b, int s, double ratio, double *speed, double *whirl)
+/* Branch b's crossing x of freq = ratio x speed between sweep speeds s and
+ * s + 1 by regula falsi; 1 with x's speed, whirl and zeta (the best
+ * trial's) when refined. */
+static int refine_crossing(refiner *rf, int b, int s, double ratio, rotor_crossing *x_out)
 {
     const rotor_campbell *c = rf->c;
     int ns = c->n_speeds;
@@ -226,8 +227,9 @@ static int refine_crossing(refiner *rf, int b, int s, double ratio, double *spee
         double f = rf->modes[k].freq, g = f - ratio * x;
         if (fabs(g) < best) {
             best = fabs(g);
-            *speed = x;
-            *whirl = rf->modes[k].whirl;
+            x_out->speed = x;
+            x_out->whirl = rf->modes[k].whirl;
+            x_out->zeta = rf->modes[k].zeta;
             memcpy(rf->best, rf->vecs + (size_t)k * len, sizeof(double) * len);
         }
         if (g == 0 || fabs(g) <= 1e-13 * fabs(f))
@@ -295,12 +297,14 @@ static int find_crossings(rotor_campbell *c, refiner *rf, double ratio, rotor_cr
                 continue;   /* counted at the next interval's start */
             double u = g0 / (g0 - g1);
             double w0 = c->whirl[(size_t)b * ns + s], w1 = c->whirl[(size_t)b * ns + s + 1];
+            double z0 = c->zeta[(size_t)b * ns + s], z1 = c->zeta[(size_t)b * ns + s + 1];
             rotor_crossing *x = &(*out)[(*n)++];
             x->speed = c->speeds[s] + u * (c->speeds[s + 1] - c->speeds[s]);
             x->branch = b;
             x->whirl = w0 + u * (w1 - w0);
+            x->zeta = z0 + u * (z1 - z0);
             x->forward = c->forward[b];
-            x->refined = refine_crossing(rf, b, s, ratio, &x->speed, &x->whirl);
+            x->refined = refine_crossing(rf, b, s, ratio, x);
             const double *v = x->refined ? rf->best : branch_vector(rf, b, u < 0.5 ? s : s + 1);
             x->shape = shape_add(c, v, rf->n);
             if (x->shape < 0)

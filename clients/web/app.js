@@ -1489,7 +1489,7 @@ function csvTables(r) {
     orbit: r.orbit, spectrum: r.spectrum, peaks: r.spectrum,
     poincare: r.poincare || (r.periodic && r.periodic.poincare), rub: r.rub,
     bifurcation: r.bifurcation, waterfall: r.waterfall, campbell: r.campbell,
-    campbell_shapes: r.campbell, regime_map: r.regime_map,
+    campbell_shapes: r.campbell, campbell_crossings: r.campbell, regime_map: r.regime_map,
     sfd: r.sfd && Object.keys(r.sfd).length, failures: sweepOf(r),
     continuation: r.continuation, bifurcation_points: r.continuation,
     multipliers: r.periodic || r.continuation,

@@ -20,7 +20,12 @@ Checked through build/rotor run:
   from the two single-DOF phasors;
 - a half-power speed outside the sweep is null, and so is the factor; a
   sweep downwards gives the same peaks;
-- the CSV table unbalance_peaks holds the document's numbers.
+- the CSV table unbalance_peaks holds the document's numbers;
+- the Campbell crossing of the same rotor carries the single-DOF damping
+  ratio and logarithmic decrement, AF against pi / log_dec as the
+  single-DOF formulas have it; on
+  the paper rotor a crossing's damping ratio is the eigenproblem's at its
+  own speed.
 
 Stdlib only; prints "N passed, N failed" last.
 """
@@ -165,6 +170,70 @@ def test_half_power_outside_the_sweep_is_null():
     check(node(mixed)["peaks"] == [], node(mixed)["peaks"])
     ordered = rotor_run(request(1e6, 1e6, {"param": "speed", "values": [200, 310, 320, 400]}))
     check(len(node(ordered)["peaks"]) == 1, node(ordered)["peaks"])
+
+
+def test_campbell_damping_at_the_critical_speed():
+    """The Campbell crossing of the same Jeffcott rotor: the translation's
+    damped frequency wn sqrt(1 - zeta^2) equals the speed there, its damping
+    ratio is the single-DOF zeta and its logarithmic decrement 2 pi zeta /
+    sqrt(1 - zeta^2); the unbalance peak's amplification factor against
+    pi / log_dec (API 684's estimate of one from the other, good to
+    O(zeta^2)) is the single-DOF formulas' ratio."""
+    wn, z, wp, _, hp = single_dof(1e6)
+    req = request(1e6, 1e6, {"param": "speed", "from": 0, "to": 600, "step": 100})
+    req["analysis"] = "campbell"
+    del req["output"]
+    cam = rotor_run(req)["campbell"]
+    # the two translations (x and y: isotropic bearings, one frequency)
+    xs = [x for x in cam["crossings"] if abs(x["speed"] - wn) < 0.05 * wn]
+    check(len(xs) == 2 and any(x["refined"] for x in xs), cam["crossings"])
+    ld = 2 * math.pi * z / math.sqrt(1 - z * z)
+    err = max(max(abs(x["speed"] / (wn * math.sqrt(1 - z * z)) - 1), abs(x["zeta"] / z - 1),
+                  abs(x["log_dec"] / ld - 1)) for x in xs)
+    x = xs[0]
+    # every speed's log_dec is its zeta's
+    lerr = max(abs(d - 2 * math.pi * q / math.sqrt(1 - q * q)) for x in xs
+               for d, q in zip(cam["modes"][x["mode"]]["log_dec"], cam["modes"][x["mode"]]["zeta"])
+               if q is not None)
+    ub = node(rotor_run(request(1e6, 1e6, {"param": "speed", "from": 100, "to": 600,
+                                           "step": 10})))["peaks"][0]
+    rel = ub["amplification_factor"] / (math.pi / x["log_dec"]) - 1
+    want = wp / (hp[1] - hp[0]) / (math.pi / ld) - 1   # the single-DOF formulas' own
+    print("measured: crossing %.4f rad/s, zeta %.6f (single DOF %.6f), log_dec %.6f; largest "
+          "relative difference %.1e; AF / (pi / log_dec) - 1 = %.5f (single DOF %.5f; "
+          "zeta^2 = %.4f)" % (x["speed"], x["zeta"], z, x["log_dec"], err, rel, want, z * z))
+    check(err <= 1e-5 and lerr <= 1e-15, (xs, err, lerr))
+    check(abs(rel - want) <= 1e-4, (rel, want))
+
+
+def test_crossing_damping_is_the_eigenproblems_there():
+    """On the paper rotor (its modes' damping varies with speed: bearings,
+    gyroscopics, Rayleigh damping) a crossing found between sweep speeds
+    100 rad/s apart carries the damping ratio of the eigenproblem at the
+    crossing's own speed, not the grid's interpolation."""
+    cam = rotor_run({"analysis": "campbell",
+                     "sweep": {"param": "speed", "from": 0, "to": 3000, "step": 100}})["campbell"]
+    xs = [x for x in cam["crossings"] if x["refined"]]
+    check(len(xs) >= 2, cam["crossings"])
+    at = rotor_run({"analysis": "campbell",
+                    "sweep": {"param": "speed", "values": [x["speed"] for x in xs]}})["campbell"]
+    worst, interp = 0.0, 0.0
+    for i, x in enumerate(xs):
+        # the mode at that speed whose frequency equals it
+        best = min((m for m in at["modes"] if m["freq"][i] is not None),
+                   key=lambda m: abs(m["freq"][i] - x["speed"]))
+        worst = max(worst, abs(best["zeta"][i] / x["zeta"] - 1))
+        # what the grid's linear interpolation would say
+        mode, sp = cam["modes"][x["mode"]], cam["speeds"]
+        s = max(k for k in range(len(sp) - 1) if sp[k] <= x["speed"])
+        u = (x["speed"] - sp[s]) / (sp[s + 1] - sp[s])
+        zi = mode["zeta"][s] + u * (mode["zeta"][s + 1] - mode["zeta"][s])
+        interp = max(interp, abs(zi / x["zeta"] - 1))
+    print("measured: %d refined crossings of the paper rotor: zeta against the eigenproblem at "
+          "the crossing's speed %.1e (relative); the grid's interpolation would be %.1e off"
+          % (len(xs), worst, interp))
+    check(worst <= 1e-9, worst)
+    check(interp > 1e-6, interp)
 
 
 def test_csv_table_is_the_document():

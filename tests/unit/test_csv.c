@@ -152,16 +152,34 @@ static void test_campbell_null_is_an_empty_field(void **state)
     const char *doc =
         "{\"schema\":\"rotor-result/1\",\"request\":{\"sweep\":{\"param\":\"speed\"}},"
         "\"campbell\":{\"speeds\":[0,100],\"modes\":[{\"freq\":[500,null],"
-        "\"zeta\":[0.02,null],\"whirl_index\":[0,null],\"whirl\":\"backward\"},"
-        "{\"freq\":[510,520],\"zeta\":[0.02,0.021],\"whirl_index\":[0,0.5],"
+        "\"zeta\":[0.02,null],\"log_dec\":[0.125,null],\"whirl_index\":[0,null],"
+        "\"whirl\":\"backward\"},"
+        "{\"freq\":[510,520],\"zeta\":[0.02,0.021],\"log_dec\":[0.125,0.132],"
+        "\"whirl_index\":[0,0.5],"
         "\"whirl\":\"forward\"}],\"critical_speeds\":[],\"crossings\":[],"
         "\"failures\":[]}}";
     assert_csv(doc, NULL,
-               "mode,whirl,speed [rad/s],freq [rad/s],zeta,whirl_index\n"
-               "0,backward,0,500,0.02,0\n"
-               "0,backward,100,,,\n"
-               "1,forward,0,510,0.02,0\n"
-               "1,forward,100,520,0.021,0.5\n");
+               "mode,whirl,speed [rad/s],freq [rad/s],zeta,log_dec,whirl_index\n"
+               "0,backward,0,500,0.02,0.125,0\n"
+               "0,backward,100,,,,\n"
+               "1,forward,0,510,0.02,0.125,0\n"
+               "1,forward,100,520,0.021,0.132,0.5\n");
+    /* crossings per line; a document without lines lists the 1x ones */
+#define CROSSINGS_DOC                                                                      \
+    "{\"schema\":\"rotor-result/1\",\"request\":{},\"campbell\":{\"speeds\":[0],"             \
+    "\"modes\":[],\"critical_speeds\":[],\"failures\":[],\"crossings\":[{\"speed\":"          \
+    "300.5,\"mode\":1,\"whirl_index\":1,\"whirl\":\"forward\",\"zeta\":0.05,"                 \
+    "\"log_dec\":0.3146,\"refined\":true}]"
+#define CROSSINGS_HEAD "line,ratio,crossing,speed [rad/s],mode,whirl,whirl_index,zeta,log_dec,refined\n"
+    assert_csv(CROSSINGS_DOC ",\"lines\":[{\"ratio\":1,\"label\":\"1x\",\"crossings\":[]},"
+               "{\"ratio\":-1.5,\"label\":\"1.5x\",\"crossings\":[{\"speed\":200,\"mode\":0,"
+               "\"whirl_index\":-1,\"whirl\":\"backward\",\"zeta\":null,\"log_dec\":null,"
+               "\"refined\":false}]}]}}",
+               "campbell_crossings", CROSSINGS_HEAD "1.5x,-1.5,0,200,0,backward,-1,,,false\n");
+    assert_csv(CROSSINGS_DOC "}}", "campbell_crossings",
+               CROSSINGS_HEAD "1x,1,0,300.5,1,forward,1,0.05,0.3146,true\n");
+#undef CROSSINGS_DOC
+#undef CROSSINGS_HEAD
     assert_csv(doc, "failures",
                "index,speed [rad/s],cause,where,at t [s],at speed [rad/s],whirl,detail\n");
 }

@@ -45,7 +45,7 @@ PARAM_UNITS = {"speed": "rad/s", "maneuver.v": "m/s", "v": "m/s", "m": "kg", "Id
 TABLES = ("orbit", "spectrum", "peaks", "poincare", "rub", "bearings", "bifurcation", "waterfall",
           "campbell", "regime_map", "sfd", "failures", "continuation", "bifurcation_points",
           "multipliers", "lyapunov", "unbalance_response", "unbalance_peaks",
-          "campbell_shapes")
+          "campbell_shapes", "campbell_crossings")
 SWEEPS = ("bifurcation", "waterfall", "campbell", "regime_map", "unbalance_response")
 # the sections whose failures are failed sweep points (r.sweep)
 SWEEP_SECTIONS = ("bifurcation", "waterfall", "campbell", "unbalance_response")
@@ -347,10 +347,22 @@ class Result(dict):
         if not isinstance(c, dict):
             return None
         rows = [(m, mode.get("whirl"), s, mode["freq"][i], mode["zeta"][i],
-                 mode["whirl_index"][i])
+                 _at(mode.get("log_dec"), i), mode["whirl_index"][i])
                 for m, mode in enumerate(c.get("modes", []))
                 for i, s in enumerate(c.get("speeds", []))]
-        return ["mode", "whirl", "speed [rad/s]", "freq [rad/s]", "zeta", "whirl_index"], rows
+        return ["mode", "whirl", "speed [rad/s]", "freq [rad/s]", "zeta", "log_dec",
+                "whirl_index"], rows
+
+    def _rows_campbell_crossings(self):
+        c = self.get("campbell")
+        if not isinstance(c, dict):
+            return None
+        keys = ("speed", "mode", "whirl", "whirl_index", "zeta", "log_dec", "refined")
+        lines = c.get("lines") or [{"label": "1x", "ratio": 1, "crossings": c.get("crossings")}]
+        rows = [(ln.get("label"), ln.get("ratio"), i) + tuple(x.get(k) for k in keys)
+                for ln in lines for i, x in enumerate(ln.get("crossings") or [])]
+        return ["line", "ratio", "crossing", "speed [rad/s]", "mode", "whirl", "whirl_index",
+                "zeta", "log_dec", "refined"], rows
 
     def _rows_campbell_shapes(self):
         c = self.get("campbell")
