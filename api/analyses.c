@@ -7,7 +7,8 @@
 
 const char *const api_analysis_names[] = {"response", "bifurcation", "waterfall",
                                           "campbell", "regime_map",  "periodic",
-                                          "continuation", "unbalance_response", NULL};
+                                          "continuation", "unbalance_response",
+                                          "critical_speed_map", NULL};
 
 int api_analysis_known(const char *name)
 {

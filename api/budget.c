@@ -225,6 +225,23 @@ void api_budget_estimate(const api_request *req, api_budget *out)
         numbers = points * (4.0 * API_CAMPBELL_MODES + 1);
         break;
     }
+    case ROTOR_ANALYSIS_CRITICAL_MAP: {
+        /* per stiffness: its own system, a Campbell diagram over the
+         * speeds and the 1x crossings' root finds */
+        double per_speed = campbell_speed_s(dof);
+        double speeds = req->n_cs_speeds;
+        double refine = api_campbell_refine_evals(req);
+        double trials = min2(refine, CAMPBELL_REFINE_PER_LINE);
+        double tables = tabulated(&req->base.model) ? (speeds + trials) * build_s : 0;
+        out->cpu_s = build_s + points * (build_s + (speeds + trials) * per_speed + tables);
+        if (per_speed > out->uncancellable_s)
+            out->uncancellable_s = per_speed;
+        if (refine * per_speed > out->uncancellable_s)
+            out->uncancellable_s = refine * per_speed;
+        /* per stiffness: its critical speeds, a few numbers each */
+        numbers = points * (1 + 4.0 * API_CAMPBELL_MODES) + speeds * 4.0 * ROTOR_MAX_BEARINGS;
+        break;
+    }
     case ROTOR_ANALYSIS_UNBALANCE: {
         /* one line per spin ratio: at most one per shaft */
         double lines = req->base.model.n_shafts > 0 ? req->base.model.n_shafts : 1;
@@ -265,6 +282,8 @@ void api_budget_check(const api_request *req, api_errors *e)
                        req->analysis == ROTOR_ANALYSIS_CAMPBELL ||
                                req->analysis == ROTOR_ANALYSIS_UNBALANCE
                            ? "/sweep (speeds)"
+                       : req->analysis == ROTOR_ANALYSIS_CRITICAL_MAP
+                           ? "/sweep (points) or /sweep/speeds"
                        : req->analysis == ROTOR_ANALYSIS_CONTINUATION
                            ? "/sweep/max_points, /solver/period_revs or /solver/steps_per_rev"
                        : req->analysis == ROTOR_ANALYSIS_PERIODIC

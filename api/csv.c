@@ -314,7 +314,7 @@ static table_status table_bearings(FILE *f, const json_t *doc)
 static const json_t *sweep_section(const json_t *doc)
 {
     static const char *const names[] = {"bifurcation", "waterfall", "campbell", "regime_map",
-                                        "unbalance_response"};
+                                        "unbalance_response", "critical_speed_map"};
     for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
         const json_t *s = json_object_get(doc, names[i]);
         if (json_is_object(s))
@@ -580,6 +580,65 @@ static table_status table_campbell_crossings(FILE *f, const json_t *doc)
             put_members(f, x, cols, sizeof cols / sizeof cols[0]);
             eol(f);
         }
+    }
+    return TABLE_OK;
+}
+
+/* critical_speed_map: index, k [N/m], mode, speed [rad/s], whirl_index,
+ * refined, problem.  One row per critical speed of each stiffness (mode:
+ * its rank by speed); a failed stiffness, or one without a critical speed
+ * in the speeds, has one row with empty mode and speed (and, when it
+ * failed, the problem's detail). */
+static table_status table_critical_map(FILE *f, const json_t *doc)
+{
+    const json_t *c = json_object_get(doc, "critical_speed_map");
+    if (!json_is_object(c))
+        return TABLE_ABSENT;
+    if (!f)
+        return TABLE_OK;
+    static const char *const cols[] = {"speed", "whirl_index", "refined"};
+    fputs("index,k [N/m],mode,speed [rad/s],whirl_index,refined,problem\n", f);
+    const json_t *ks = array_member(c, "stiffness"), *crit = array_member(c, "critical");
+    for (size_t i = 0; i < json_array_size(ks); i++) {
+        const json_t *row = json_array_get(crit, i);
+        size_t n = json_is_array(row) ? json_array_size(row) : 0;
+        for (size_t k = 0; k < (n ? n : 1); k++) {
+            fprintf(f, "%zu,", i);
+            put_json(f, json_array_get(ks, i));
+            sep(f);
+            if (n) {
+                fprintf(f, "%zu", k);
+                put_members(f, json_array_get(row, k), cols, 3);
+            } else {
+                put_members(f, NULL, cols, 3);
+            }
+            sep(f);
+            if (!n)
+                put_failure_detail(f, failure_of(c, i));
+            eol(f);
+        }
+    }
+    return TABLE_OK;
+}
+
+/* support_intersections: bearing, direction, mode, k [N/m], speed [rad/s].
+ * One row per meeting of a mode's curve with a swept bearing's own
+ * stiffness curve (critical_speed_map.intersections). */
+static table_status table_support_intersections(FILE *f, const json_t *doc)
+{
+    const json_t *c = json_object_get(doc, "critical_speed_map");
+    if (!json_is_object(c))
+        return TABLE_ABSENT;
+    if (!f)
+        return TABLE_OK;
+    fputs("bearing,direction,mode,k [N/m],speed [rad/s]\n", f);
+    static const char *const cols[] = {"direction", "mode", "stiffness", "speed"};
+    size_t i;
+    const json_t *x;
+    json_array_foreach(array_member(c, "intersections"), i, x) {
+        put_text(f, str_member(x, "bearing"));
+        put_members(f, x, cols, 4);
+        eol(f);
     }
     return TABLE_OK;
 }
@@ -946,6 +1005,8 @@ static const struct {
     {"lyapunov", table_lyapunov}, {"unbalance_response", table_unbalance},
     {"unbalance_peaks", table_unbalance_peaks}, {"campbell_shapes", table_campbell_shapes},
     {"campbell_crossings", table_campbell_crossings},
+    {"critical_speed_map", table_critical_map},
+    {"support_intersections", table_support_intersections},
 };
 #define N_TABLES (sizeof tables / sizeof tables[0])
 
@@ -954,7 +1015,8 @@ static const struct {
 static const char *default_table(const json_t *doc)
 {
     static const char *const order[] = {"bifurcation", "waterfall", "campbell", "regime_map",
-                                        "continuation", "unbalance_response", "orbit"};
+                                        "continuation", "unbalance_response",
+                                        "critical_speed_map", "orbit"};
     for (size_t i = 0; i < sizeof order / sizeof order[0]; i++)
         if (json_object_get(doc, order[i]))
             return order[i];

@@ -158,7 +158,9 @@ int api_dof_of(const rotor_model *m, api_node_ref ref);
 int api_dof_in(const rotor_system *sys, api_node_ref ref);
 
 typedef enum api_param_kind {
-    API_PARAM_SPEED = 0, API_PARAM_G, API_PARAM_V, API_PARAM_MODEL
+    API_PARAM_SPEED = 0, API_PARAM_G, API_PARAM_V, API_PARAM_MODEL,
+    API_PARAM_SUPPORT    /* a critical speed map's support stiffness: index is
+                            the mask of the bearings it sets (rotor_model_support) */
 } api_param_kind;
 
 typedef enum api_param_target {
@@ -181,6 +183,8 @@ typedef struct api_param {
 typedef struct api_sweep_form {
     int range;   /* from/to/step (else values) */
     double from, to, step;
+    int points;  /* > 0: from/to/points, log-spaced (a critical speed map's
+                    stiffness) */
 } api_sweep_form;
 
 typedef struct api_request {
@@ -218,6 +222,10 @@ typedef struct api_request {
     double cont_from, cont_to, cont_step;   /* continuation's range and first step */
     int cont_max_points;
     int cont_doubled;
+    /* critical_speed_map: the Campbell speeds of each stiffness (owned) */
+    double *cs_speeds;
+    int n_cs_speeds;
+    api_sweep_form cs_form;
 } api_request;
 
 /* Validates doc and fills *req.  Returns the normalised request (new

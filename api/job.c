@@ -341,9 +341,12 @@ static rotor_status ensure_sweep(api_job *job)
             .max_modes = API_CAMPBELL_MODES,
             .max_zeta = job->req.max_zeta,
             .lyapunov = job->req.lyapunov,
-            .refine_evals = job->req.analysis == ROTOR_ANALYSIS_CAMPBELL
+            .refine_evals = job->req.analysis == ROTOR_ANALYSIS_CAMPBELL ||
+                                    job->req.analysis == ROTOR_ANALYSIS_CRITICAL_MAP
                                 ? api_campbell_refine_evals(&job->req)
                                 : 0,
+            .speeds = job->req.cs_speeds,
+            .n_speeds = job->req.n_cs_speeds,
         };
         memset(&job->err, 0, sizeof job->err);
         /* ctx = the job's own param: it lives as long as the sweep */

@@ -36,6 +36,11 @@ static const char *const SWEEP_KEYS[] = {"param", "from", "to", "step", "values"
                                          "continuation", "dof", "max_zeta", NULL};
 static const char *const MAP_SWEEP_KEYS[] = {"x", "y", "continuation", "dof", NULL};
 static const char *const AXIS_KEYS[] = {"param", "from", "to", "step", "values", NULL};
+/* a critical speed map's: the support stiffness (log-spaced or listed),
+ * the Campbell speeds at each, the bearings it sets */
+static const char *const CS_SWEEP_KEYS[] = {"param", "from", "to", "points", "values",
+                                            "speeds", "bearings", NULL};
+static const char *const CS_SPEED_KEYS[] = {"from", "to", "step", "values", NULL};
 /* a continuation's sweep: a range walked by arclength, no list of values */
 static const char *const CONT_SWEEP_KEYS[] = {"param", "from", "to", "step", "max_points",
                                               "doubled", "dof", NULL};
@@ -398,6 +403,7 @@ rotor_status api_param_apply(void *ctx, double v, rotor_point *p, rotor_error *e
     case API_PARAM_G: p->run.maneuver.G = v; return ROTOR_OK;
     case API_PARAM_V: p->run.maneuver.v = v; return ROTOR_OK;
     case API_PARAM_MODEL: break;
+    case API_PARAM_SUPPORT: return rotor_model_support(&p->model, v, (unsigned)a->index, err);
     }
     rotor_model *m = &p->model;
     switch (a->target) {
@@ -889,6 +895,138 @@ static void parse_axis(const json_t *sj, const char *base, rotor_analysis analys
     }
 }
 
+/* A critical speed map's sweep (docs/api.md): the support stiffness
+ * [N/m] as {from, to, points} (log-spaced, default 1e5 .. 1e10, 26) or
+ * {values}, param "k" (the only one), the Campbell speeds at each
+ * ({from, to, step} or {values}, default 0 .. 3000 step 50) and the
+ * bearings set to it (default every bearing to ground). */
+static const api_range STIFFNESS_RANGE = {0.0, 1e15, 1, 0};
+
+static void parse_cs_sweep(const json_t *doc, api_request *req, const json_t *model_json,
+                           int model_ok, api_sweep_form *form, api_errors *e)
+{
+    rotor_model *m = &req->base.model;
+    const json_t *sj = api_get_object(doc, "sweep", "", 0, e);
+    if (!sj && json_object_get(doc, "sweep"))
+        return;
+    api_check_members(sj, "/sweep", CS_SWEEP_KEYS, e);
+    const json_t *pj = json_object_get(sj, "param");
+    if (pj && !(json_is_string(pj) && strcmp(json_string_value(pj), "k") == 0))
+        api_errors_add(e, "/sweep/param", "must be k (the support stiffness) for "
+                       "critical_speed_map");
+    snprintf(req->param_name, sizeof req->param_name, "k");
+    memset(&req->param, 0, sizeof req->param);
+    req->param.kind = API_PARAM_SUPPORT;
+    req->param.range = STIFFNESS_RANGE;
+    /* the stiffness values */
+    const json_t *vj = json_object_get(sj, "values");
+    int has_range = json_object_get(sj, "from") || json_object_get(sj, "to") ||
+                    json_object_get(sj, "points");
+    axis_out out = {req->param_name, &req->param, &req->values, &req->n_values, form};
+    char text[96];
+    api_range_text(STIFFNESS_RANGE, text, sizeof text);
+    if (has_range && vj) {
+        api_errors_add(e, "/sweep/values", "not allowed with from, to, points");
+    } else if (vj) {
+        size_t n = json_is_array(vj) ? json_array_size(vj) : 0;
+        if (n < 1 || n > API_MAX_SWEEP_POINTS) {
+            api_errors_add(e, "/sweep/values", "must be an array of 1..%d numbers",
+                           API_MAX_SWEEP_POINTS);
+        } else if (set_values(&out, (int)n, e) == 0) {
+            for (size_t i = 0; i < n; i++) {
+                const json_t *x = json_array_get(vj, i);
+                char ip[API_PTR_LEN];
+                api_ptr_index(ip, "/sweep/values", i);
+                if (!json_is_number(x) || !api_range_ok(STIFFNESS_RANGE, json_number_value(x)))
+                    api_errors_add(e, ip, "must be %s [N/m]", text);
+                else
+                    req->values[i] = json_number_value(x);
+            }
+        }
+    } else {
+        form->points = 0;
+        int ok = api_get_real(sj, "from", "/sweep", 0, 1e5, STIFFNESS_RANGE, &form->from, e);
+        ok = api_get_real(sj, "to", "/sweep", 0, 1e10, STIFFNESS_RANGE, &form->to, e) && ok;
+        ok = api_get_int(sj, "points", "/sweep", 0, 26, 2, API_MAX_SWEEP_POINTS, &form->points,
+                         e) && ok;
+        if (ok && set_values(&out, form->points, e) == 0) {
+            form->range = 1;
+            double r = log(form->to / form->from);
+            for (int i = 0; i < form->points; i++)
+                req->values[i] = i == form->points - 1
+                                     ? form->to
+                                     : form->from * exp(r * i / (form->points - 1));
+        }
+        if (!ok)
+            form->points = 0;
+    }
+    /* the Campbell speeds at each stiffness: an axis of speed */
+    const json_t *spj = api_get_object(sj, "speeds", "/sweep", 0, e);
+    api_check_members(spj, "/sweep/speeds", CS_SPEED_KEYS, e);
+    if (!spj && json_object_get(sj, "speeds"))
+        return;
+    char sname[API_NAME_LEN * 2];
+    api_param sp;
+    axis_out so = {sname, &sp, &req->cs_speeds, &req->n_cs_speeds, &req->cs_form};
+    parse_axis(spj, "/sweep/speeds", ROTOR_ANALYSIS_CAMPBELL, "speed", m, model_json, model_ok,
+               &so, e);
+    if (req->cs_speeds && req->n_cs_speeds < 2)
+        api_errors_add(e, "/sweep/speeds", "needs two speeds or more");
+    for (int i = 1; req->cs_speeds && i < req->n_cs_speeds; i++)
+        if (!(req->cs_speeds[i] > req->cs_speeds[i - 1])) {
+            api_errors_add(e, "/sweep/speeds", "must be ascending");
+            break;
+        }
+    /* the bearings set to k */
+    const json_t *bj = json_object_get(sj, "bearings");
+    unsigned mask = 0;
+    if (bj && (!json_is_array(bj) || json_array_size(bj) < 1)) {
+        api_errors_add(e, "/sweep/bearings", "must be an array of bearing names");
+    } else if (bj) {
+        size_t i;
+        const json_t *nj;
+        json_array_foreach(bj, i, nj) {
+            char ip[API_PTR_LEN];
+            api_ptr_index(ip, "/sweep/bearings", i);
+            int b = json_is_string(nj) && model_ok
+                        ? rotor_model_bearing(m, json_string_value(nj))
+                        : -1;
+            if (!json_is_string(nj))
+                api_errors_add(e, ip, "must be a bearing name");
+            else if (model_ok && b < 0)
+                api_errors_add(e, ip, "no bearing %s", json_string_value(nj));
+            else if (b >= 0 && (mask & (1u << b)))
+                api_errors_add(e, ip, "duplicate bearing");
+            else if (b >= 0)
+                mask |= 1u << b;
+        }
+    } else if (model_ok) {
+        for (int b = 0; b < m->n_bearings; b++)
+            if (m->bearings[b].outer_shaft < 0)
+                mask |= 1u << b;
+        if (!mask)
+            api_errors_add(e, "/sweep/bearings", "the model has no bearing to ground: name "
+                           "the bearings to set");
+    }
+    req->param.index = (int)mask;
+    /* the undamped model must be one core accepts (a damper left as it is) */
+    if (model_ok && mask && req->n_values > 0 && api_errors_count(e) == 0) {
+        rotor_point *p = malloc(sizeof *p);
+        if (!p) {
+            e->oom = 1;
+            return;
+        }
+        p->model = *m;
+        rotor_error err;
+        memset(&err, 0, sizeof err);
+        if (api_param_apply(&req->param, req->values[0], p, &err) != ROTOR_OK ||
+            rotor_model_check(&p->model, &err) != ROTOR_OK)
+            api_errors_add(e, bj ? "/sweep/bearings" : "/sweep", "%s", err.msg);
+        free(p);
+    }
+    parse_sweep_dof(json_object(), req, model_ok, e);
+}
+
 static void parse_sweep(const json_t *doc, api_request *req, const json_t *model_json,
                         int model_ok, api_sweep_form *form, api_errors *e)
 {
@@ -901,6 +1039,10 @@ static void parse_sweep(const json_t *doc, api_request *req, const json_t *model
     }
     if (req->analysis == ROTOR_ANALYSIS_CONTINUATION) {
         parse_cont_sweep(doc, req, model_json, model_ok, form, e);
+        return;
+    }
+    if (req->analysis == ROTOR_ANALYSIS_CRITICAL_MAP) {
+        parse_cs_sweep(doc, req, model_json, model_ok, form, e);
         return;
     }
     sj = api_get_object(doc, "sweep", "", 0, e);
@@ -1103,7 +1245,35 @@ static json_t *build_normalised(const api_request *req, const api_sweep_form *fo
         if (req->lyapunov > 0)   /* 0 (off) is left out, as before it existed */
             put(out, "lyapunov", json_integer(req->lyapunov), &bad);
     }
-    if (req->analysis == ROTOR_ANALYSIS_CONTINUATION) {
+    if (req->analysis == ROTOR_ANALYSIS_CRITICAL_MAP) {
+        json_t *sw = json_object(), *sp = json_object(), *bs = json_array();
+        if (put(o, "sweep", sw, &bad) == 0) {
+            put(sw, "param", json_string("k"), &bad);
+            if (form->points > 0) {
+                api_set_real(sw, "from", form->from, &bad);
+                api_set_real(sw, "to", form->to, &bad);
+                put(sw, "points", json_integer(form->points), &bad);
+            } else {
+                json_t *vals = json_array();
+                if (put(sw, "values", vals, &bad) == 0)
+                    for (int i = 0; i < req->n_values; i++)
+                        if (json_array_append_new(vals, api_real(req->values[i], &bad)) != 0)
+                            bad = 1;
+            }
+            if (put(sw, "speeds", sp, &bad) == 0) {
+                put_axis(sp, "speed", &req->cs_form, req->cs_speeds, req->n_cs_speeds, &bad);
+                json_object_del(sp, "param");
+            }
+            if (put(sw, "bearings", bs, &bad) == 0)
+                for (int b = 0; b < m->n_bearings; b++)
+                    if (((unsigned)req->param.index & (1u << b)) &&
+                        json_array_append_new(bs, json_string(m->bearings[b].name)) != 0)
+                        bad = 1;
+        } else {
+            json_decref(sp);
+            json_decref(bs);
+        }
+    } else if (req->analysis == ROTOR_ANALYSIS_CONTINUATION) {
         json_t *sw = json_object();
         if (put(o, "sweep", sw, &bad) == 0) {
             put(sw, "param", json_string(req->param_name), &bad);
@@ -1172,7 +1342,7 @@ json_t *api_request_normalise(const json_t *doc, api_request *req, api_errors *e
 {
     json_t *preset = NULL, *merged = NULL, *model_json = NULL, *norm = NULL;
     rotor_run *run = &req->base.run;
-    api_sweep_form form = {0, 0, 0, 0};
+    api_sweep_form form = {0, 0, 0, 0, 0};
     memset(req, 0, sizeof *req);
     if (!json_is_object(doc)) {
         api_errors_add(e, "", "must be an object");
@@ -1317,6 +1487,9 @@ void api_request_release(api_request *req)
     free(req->values_y);
     req->values_y = NULL;
     req->n_values_y = 0;
+    free(req->cs_speeds);
+    req->cs_speeds = NULL;
+    req->n_cs_speeds = 0;
     free(req->tags_json);
     req->tags_json = NULL;
 }

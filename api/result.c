@@ -1068,6 +1068,184 @@ done:
     rotor_campbell_free(&c);
 }
 
+/* ---- critical speed map (docs/api.md, docs/model.md s10) ---------------- */
+
+/* Swept bearing b's own stiffness in direction dir (0 x, 1 y) at speed
+ * [N/m], what the map's curves are read against: a linear bearing's (its
+ * table at that speed), a ball bearing's static tangent, to ground in
+ * series with its ring's spring (or its damper's centring spring; the
+ * ring's mass left out); NAN where it has none (a ring held by a film
+ * only). */
+static double support_stiffness(const rotor_system *sys, rotor_model *at, int b, int dir,
+                                double speed)
+{
+    const rotor_bearing *g = &rotor_system_model(sys)->bearings[b];
+    if (g->type == ROTOR_BEARING_LINEAR) {
+        rotor_model_at_speed(at, speed);
+        return dir ? at->bearings[b].kyy : at->bearings[b].kxx;
+    }
+    double k[4];
+    rotor_system_bearing_tangent(sys, b, k);
+    double kh = k[dir ? 3 : 0];
+    if (g->outer_shaft >= 0)
+        return kh;
+    double kr = g->ring_k + (g->sfd.on ? g->sfd.k : 0);
+    return kr > 0 && kh > 0 ? kh * kr / (kh + kr) : NAN;
+}
+
+/* Mode j's critical speed at point i (NAN: none, or the point failed). */
+static double cs_speed(const rotor_sweep *sw, int i, int j)
+{
+    const rotor_point_result *r = rotor_sweep_result(sw, i);
+    return r->status == ROTOR_OK && j < r->n_critical ? r->critical[j].speed : NAN;
+}
+
+/* The support curve K(speed) by linear interpolation over the speeds (the
+ * end values outside). */
+static double curve_at(const double *sp, const double *K, int n, double w)
+{
+    if (w <= sp[0])
+        return K[0];
+    for (int s = 0; s + 1 < n; s++)
+        if (w <= sp[s + 1])
+            return K[s] + (w - sp[s]) / (sp[s + 1] - sp[s]) * (K[s + 1] - K[s]);
+    return K[n - 1];
+}
+
+/* Where mode j's curve (its critical speed against ln k, linear between
+ * the map's stiffnesses) meets the support curve K: the roots of
+ * ln K(speed(k)) - ln k, by bisection to 1e-12 in ln k. */
+static void cs_intersections(builder *b, json_t *arr, const rotor_sweep *sw, int j,
+                             const double *sp, const double *K, int n_sp, const char *bearing,
+                             const char *dir)
+{
+    int n = rotor_sweep_count(sw);
+    for (int i = 0; i + 1 < n; i++) {
+        double k0 = rotor_sweep_value(sw, i), k1 = rotor_sweep_value(sw, i + 1);
+        double w0 = cs_speed(sw, i, j), w1 = cs_speed(sw, i + 1, j);
+        if (isnan(w0) || isnan(w1) || !(k0 > 0) || !(k1 > 0) || k0 == k1)
+            continue;
+        double a = log(k0), z = log(k1);
+        double ga = log(curve_at(sp, K, n_sp, w0)) - a, gz = log(curve_at(sp, K, n_sp, w1)) - z;
+        if (!(ga * gz <= 0) || (gz == 0 && i + 2 < n))
+            continue;   /* no crossing here (or counted at the next start) */
+        double lo = a, hi = z, glo = ga;
+        for (int it = 0; it < 200 && fabs(hi - lo) > 1e-12; it++) {
+            double mid = 0.5 * (lo + hi);
+            double w = w0 + (mid - a) / (z - a) * (w1 - w0);
+            double g = log(curve_at(sp, K, n_sp, w)) - mid;
+            if ((g > 0) == (glo > 0)) {
+                lo = mid;
+                glo = g;
+            } else {
+                hi = mid;
+            }
+        }
+        double lk = 0.5 * (lo + hi);
+        json_t *x = new_object(b);
+        append(b, arr, x);
+        if (!x)
+            return;
+        set(b, x, "bearing", json_string(bearing));
+        set(b, x, "direction", json_string(dir));
+        set(b, x, "mode", json_integer(j));
+        set(b, x, "stiffness", num(b, exp(lk), "critical_speed_map.intersections"));
+        set(b, x, "speed", num(b, w0 + (lk - a) / (z - a) * (w1 - w0),
+                                  "critical_speed_map.intersections"));
+    }
+}
+
+static void critical_map_section(builder *b, json_t *doc, const api_job *job, json_t *failures)
+{
+    const rotor_sweep *sw = job->sweep;
+    const rotor_system *sys = rotor_sweep_system(sw);
+    const rotor_model *md = rotor_system_model(sys);
+    unsigned mask = (unsigned)job->req.param.index;
+    const double *sp = job->req.cs_speeds;
+    int n = rotor_sweep_count(sw), n_sp = job->req.n_cs_speeds, n_modes = 0;
+    json_t *o = new_object(b);
+    set(b, doc, "critical_speed_map", o);
+    if (b->bad)
+        return;
+    json_t *ks = new_array(b), *bs = new_array(b), *crit = new_array(b), *modes = new_array(b),
+           *sup = new_array(b), *isx = new_array(b);
+    set(b, o, "stiffness", ks);   /* o owns them from here on */
+    set(b, o, "bearings", bs);
+    set(b, o, "speeds", num_array(b, sp, n_sp, 1, "critical_speed_map.speeds"));
+    set(b, o, "critical", crit);
+    set(b, o, "modes", modes);
+    set(b, o, "support", sup);
+    set(b, o, "intersections", isx);
+    if (b->bad)
+        return;
+    for (int g = 0; g < md->n_bearings; g++)
+        if (mask & (1u << g))
+            append(b, bs, json_string(md->bearings[g].name));
+    for (int i = 0; i < n; i++) {
+        const rotor_point_result *r = rotor_sweep_result(sw, i);
+        append(b, ks, num(b, rotor_sweep_value(sw, i), "critical_speed_map.stiffness"));
+        json_t *row = new_array(b);
+        append(b, crit, row);
+        if (r->status != ROTOR_OK) {
+            append(b, failures, failure_entry(b, i, rotor_sweep_value(sw, i), &r->error));
+            continue;
+        }
+        if (r->n_critical > n_modes)
+            n_modes = r->n_critical;
+        for (int k = 0; row && k < r->n_critical; k++) {
+            json_t *x = new_object(b);
+            append(b, row, x);
+            if (!x)
+                break;
+            set(b, x, "speed", num(b, r->critical[k].speed, "critical_speed_map.critical"));
+            set(b, x, "whirl_index", num(b, r->critical[k].whirl, "critical_speed_map.critical"));
+            set(b, x, "refined", json_boolean(r->critical[k].refined));
+        }
+    }
+    for (int j = 0; j < n_modes; j++) {
+        json_t *m = new_object(b), *v = new_array(b);
+        append(b, modes, m);
+        set(b, m, "speed", v);
+        for (int i = 0; v && i < n; i++)
+            append(b, v, num_or_null(b, cs_speed(sw, i, j), "critical_speed_map.modes"));
+    }
+    /* the swept bearings' own stiffness over the speeds, and where the
+     * modes' curves meet it */
+    rotor_model *at = malloc(sizeof *at);
+    double *K = malloc(sizeof(double) * (size_t)(n_sp > 0 ? n_sp : 1));
+    if (!at || !K) {
+        b->bad = 1;
+        free(at);
+        free(K);
+        return;
+    }
+    for (int g = 0; g < md->n_bearings; g++) {
+        if (!(mask & (1u << g)))
+            continue;
+        json_t *so = new_object(b);
+        append(b, sup, so);
+        if (!so)
+            break;
+        set(b, so, "bearing", json_string(md->bearings[g].name));
+        for (int dir = 0; dir < 2; dir++) {
+            int ok = 1;
+            for (int s = 0; s < n_sp; s++) {
+                *at = job->req.base.model;
+                K[s] = support_stiffness(sys, at, g, dir, sp[s]);
+                ok &= K[s] > 0;
+            }
+            set(b, so, dir ? "kyy" : "kxx",
+                ok ? num_array(b, K, n_sp, 1, "critical_speed_map.support") : json_null());
+            for (int j = 0; ok && j < n_modes; j++)
+                cs_intersections(b, isx, sw, j, sp, K, n_sp, md->bearings[g].name,
+                                 dir ? "y" : "x");
+        }
+    }
+    free(at);
+    free(K);
+    set(b, o, "failures", json_incref(failures));
+}
+
 /* A node's resonance peaks on line l (rotor_unbalance_peaks): speed,
  * amplitude (the major semi-axis), the half-power speeds and the
  * amplification factor, null where the sweep does not reach them. */
@@ -1370,6 +1548,7 @@ api_status api_result_build(api_job *job, double wall_s, char **result, char **p
     case ROTOR_ANALYSIS_PERIODIC: periodic_section(&b, doc, job); break;
     case ROTOR_ANALYSIS_CONTINUATION: continuation_section(&b, doc, job); break;
     case ROTOR_ANALYSIS_UNBALANCE: unbalance_section(&b, doc, job, failures); break;
+    case ROTOR_ANALYSIS_CRITICAL_MAP: critical_map_section(&b, doc, job, failures); break;
     }
     if (job->sweep)
         sweep_stats(&b, doc, job->sweep);

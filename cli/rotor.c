@@ -33,7 +33,8 @@ static void usage(void)
                     "the result as CSV (T: orbit, spectrum, peaks, poincare, rub, bearings,\n"
                     "bifurcation, waterfall, campbell, regime_map, sfd, failures, continuation,\n"
                     "bifurcation_points, multipliers, lyapunov, unbalance_response,\n"
-                    "unbalance_peaks, campbell_shapes; default the analysis's main table).\n");
+                    "unbalance_peaks, campbell_shapes, campbell_crossings, critical_speed_map,\n"
+                    "support_intersections; default the analysis's main table).\n");
 }
 
 static double now_s(void)

@@ -144,8 +144,11 @@ typedef enum rotor_analysis {
     ROTOR_ANALYSIS_CAMPBELL, ROTOR_ANALYSIS_REGIME_MAP,
     ROTOR_ANALYSIS_PERIODIC,       /* one periodic orbit (core/periodic.c) */
     ROTOR_ANALYSIS_CONTINUATION,   /* a branch of them (core/continuation.c) */
-    ROTOR_ANALYSIS_UNBALANCE       /* the linear unbalance response over speed
+    ROTOR_ANALYSIS_UNBALANCE,      /* the linear unbalance response over speed
                                       (rotor_unbalance_point) */
+    ROTOR_ANALYSIS_CRITICAL_MAP    /* critical speeds over a support stiffness:
+                                      each point a Campbell diagram over
+                                      cfg.speeds, its forward 1x crossings */
 } rotor_analysis;
 
 /* One point of a sweep: the whole case it runs. */
@@ -186,6 +189,9 @@ typedef struct rotor_point_result {
     int n_lines, n_nodes;
     double line_ratio[ROTOR_MAX_SHAFTS];
     double *phasors;              /* n_lines x n_nodes x {x re, x im, y re, y im} */
+    /* critical map: the forward crossings of the 1x line, by speed */
+    int n_critical;
+    struct rotor_crossing *critical;
     /* Lyapunov exponents (cfg.lyapunov > 0; docs/model.md s13): the
      * label above then follows lambda1 and the heuristic one is kept */
     int n_lyapunov;
@@ -214,7 +220,11 @@ typedef struct rotor_sweep_config {
     int lyapunov;                 /* bifurcation: exponents per point (0: off) */
     int refine_evals;             /* campbell: eigenproblems the crossings may be
                                      refined with, in all (0: crossings are
-                                     interpolated linearly between speeds) */
+                                     interpolated linearly between speeds);
+                                     critical map: per point */
+    const double *speeds;         /* critical map: the speeds each point's Campbell
+                                     diagram is computed at (copied) */
+    int n_speeds;
 } rotor_sweep_config;
 
 typedef struct rotor_sweep rotor_sweep;

@@ -463,6 +463,47 @@ int rotor_model_at_speed(rotor_model *m, double speed)
     return tabulated;
 }
 
+rotor_status rotor_model_support(rotor_model *m, double k, unsigned swept, rotor_error *err)
+{
+    if (!(k > 0) || !isfinite(k))
+        return rotor_fail(err, ROTOR_EINVAL, "rotor_model_support",
+                          "the support stiffness must be positive and finite");
+    if (m->n_bearings < 32 && (swept >> m->n_bearings) != 0)
+        return rotor_fail(err, ROTOR_EINVAL, "rotor_model_support", "no such bearing");
+    for (int b = 0; b < m->n_bearings; b++) {
+        rotor_bearing *g = &m->bearings[b];
+        if (swept & (1u << b)) {
+            /* a spring between the same bodies: inner race and ground, or
+             * the other shaft's node */
+            rotor_bearing s = {0};
+            memcpy(s.name, g->name, sizeof s.name);
+            s.type = ROTOR_BEARING_LINEAR;
+            s.shaft = g->shaft;
+            s.node = g->node;
+            s.outer_shaft = g->outer_shaft;
+            s.outer_node = g->outer_node;
+            s.kxx = s.kyy = k;
+            *g = s;
+            continue;
+        }
+        if (g->type == ROTOR_BEARING_BALL && g->sfd.on)
+            return rotor_fail(err, ROTOR_EINVAL, "rotor_model_support",
+                              "bearing %s has a squeeze-film damper: its film is damping only, "
+                              "so an undamped map must sweep it", g->name);
+        g->ring_c = 0;
+        g->cxx = g->cxy = g->cyx = g->cyy = 0;
+        for (int c = 4; c < 8; c++)
+            for (int i = 0; i < g->n_table; i++)
+                g->table[c][i] = 0;
+    }
+    for (int c = 0; c < m->n_casings; c++)
+        m->casings[c].cx = m->casings[c].cy = 0;
+    m->damping = ROTOR_DAMPING_ALPHA_BETA;
+    m->alpha = m->beta = 0;
+    m->zeta1 = m->zeta2 = 0;
+    return ROTOR_OK;
+}
+
 /* Does bearing b carry static load in direction dir (0 x, 1 y)? A ball
  * bearing does (its contacts close under load) when its ring is held; a
  * linear one when its stiffness in that direction is > 0. */

@@ -239,6 +239,16 @@ rotor_status rotor_model_check(const rotor_model *m, rotor_error *err);
  * (by its table_interp between the table's speeds, the end values outside).
  * Returns the number of tabulated bearings (0: m unchanged). */
 int rotor_model_at_speed(rotor_model *m, double speed);
+
+/* The undamped model of a critical speed map at support stiffness k
+ * [N/m] (docs/model.md s10): every bearing b with bit b of swept set
+ * becomes an isotropic linear spring k between the same two bodies (no
+ * ring, no damper, no table), and the model loses its damping: the
+ * Rayleigh terms, every linear bearing's and casing's damping, the ball
+ * bearings' ring damping.  ROTOR_EINVAL when k is not positive and finite,
+ * when swept names no bearing of m, or when a bearing left as it is has a
+ * squeeze-film damper (a film is damping only). */
+rotor_status rotor_model_support(rotor_model *m, double k, unsigned swept, rotor_error *err);
 /* A linear bearing's coefficient c in the table's order (0..7: kxx kxy kyx
  * kyy cxx cxy cyx cyy). */
 double *rotor_bearing_coefficient(rotor_bearing *b, int c);

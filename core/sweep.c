@@ -23,6 +23,7 @@ struct rotor_sweep {
     rotor_point_result *res;     /* per cell, cell = iy nx + ix */
     double **x_end, **v_end;     /* continuation states per cell */
     double *angle_end;
+    double *speeds;              /* critical map: each point's Campbell speeds */
 };
 
 static void result_free(rotor_point_result *r)
@@ -34,6 +35,7 @@ static void result_free(rotor_point_result *r)
     free(r->modes);
     free(r->vecs);
     free(r->phasors);
+    free(r->critical);
 }
 
 void rotor_sweep_free(rotor_sweep *sw)
@@ -54,6 +56,7 @@ void rotor_sweep_free(rotor_sweep *sw)
     free(sw->angle_end);
     free(sw->values);
     free(sw->values_y);
+    free(sw->speeds);
     rotor_system_free(sw->base_sys);
     free(sw);
 }
@@ -68,10 +71,13 @@ static rotor_status sweep_make(const rotor_sweep_config *cfg, const rotor_point 
         return rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_create", "a sweep needs values");
     if (cfg->analysis != ROTOR_ANALYSIS_BIFURCATION && cfg->analysis != ROTOR_ANALYSIS_WATERFALL &&
         cfg->analysis != ROTOR_ANALYSIS_CAMPBELL && cfg->analysis != ROTOR_ANALYSIS_REGIME_MAP &&
-        cfg->analysis != ROTOR_ANALYSIS_UNBALANCE)
+        cfg->analysis != ROTOR_ANALYSIS_UNBALANCE && cfg->analysis != ROTOR_ANALYSIS_CRITICAL_MAP)
         return rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_create",
-                          "only bifurcation, waterfall, campbell, regime_map and unbalance "
-                          "response are sweeps of tasks");
+                          "only bifurcation, waterfall, campbell, regime_map, unbalance "
+                          "response and critical speed map are sweeps of tasks");
+    if (cfg->analysis == ROTOR_ANALYSIS_CRITICAL_MAP && (cfg->n_speeds < 2 || !cfg->speeds))
+        return rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_create",
+                          "a critical speed map needs two speeds or more");
     if ((cfg->analysis == ROTOR_ANALYSIS_REGIME_MAP) != (ny > 0))
         return rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_create",
                           "a regime map and only a map has a second axis");
@@ -97,6 +103,16 @@ static rotor_status sweep_make(const rotor_sweep_config *cfg, const rotor_point 
         st = rotor_fail(err, ROTOR_ENOMEM, "rotor_sweep_create", "out of memory");
         goto fail;
     }
+    sw->cfg.speeds = NULL;
+    if (cfg->analysis == ROTOR_ANALYSIS_CRITICAL_MAP) {
+        sw->speeds = malloc(sizeof(double) * (size_t)cfg->n_speeds);
+        if (!sw->speeds) {
+            st = rotor_fail(err, ROTOR_ENOMEM, "rotor_sweep_create", "out of memory");
+            goto fail;
+        }
+        memcpy(sw->speeds, cfg->speeds, sizeof(double) * (size_t)cfg->n_speeds);
+        sw->cfg.speeds = sw->speeds;
+    }
     memcpy(sw->values, xs, sizeof(double) * (size_t)nx);
     if (ny > 0)
         memcpy(sw->values_y, ys, sizeof(double) * (size_t)ny);
@@ -113,7 +129,7 @@ static rotor_status sweep_make(const rotor_sweep_config *cfg, const rotor_point 
         goto fail;
     int dof = cfg->dof;
     if (cfg->analysis != ROTOR_ANALYSIS_CAMPBELL && cfg->analysis != ROTOR_ANALYSIS_UNBALANCE &&
-        (dof < 0 || dof >= sw->base_sys->n ||
+        cfg->analysis != ROTOR_ANALYSIS_CRITICAL_MAP && (dof < 0 || dof >= sw->base_sys->n ||
          !rotor_layout_translational(&sw->base_sys->layout, dof))) {
         st = rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_create",
                         "the kept DOF must be a translational DOF");
@@ -353,6 +369,66 @@ rotor_status sweep_unbalance_at(const rotor_sweep *sw, double speed, int line, i
     return st;
 }
 
+static rotor_status set_speed(void *ctx, double v, rotor_point *p, rotor_error *err)
+{
+    (void)ctx;
+    (void)err;
+    p->run.speed = v;
+    return ROTOR_OK;
+}
+
+/* A critical speed map's point: the Campbell diagram of the point's model
+ * (its supports set by apply) over cfg.speeds, tracked, its forward 1x
+ * crossings kept (refined while the point's refine_evals last).  The
+ * Campbell sweep is this point's own, run here speed by speed (cancel is
+ * seen between speeds). */
+static rotor_status critical_point(const rotor_sweep *sw, const rotor_point *p,
+                                   rotor_point_result *r, const volatile int *cancel,
+                                   rotor_error *err)
+{
+    rotor_sweep_config cc = {
+        .analysis = ROTOR_ANALYSIS_CAMPBELL,
+        .max_modes = sw->cfg.max_modes,
+        .max_zeta = sw->cfg.max_zeta,
+        .refine_evals = sw->cfg.refine_evals,
+    };
+    rotor_sweep *in = NULL;
+    rotor_status st = rotor_sweep_create(&cc, p, sw->cfg.speeds, sw->cfg.n_speeds, set_speed,
+                                         NULL, &in, err);
+    for (int s = 0; st == ROTOR_OK && s < sw->cfg.n_speeds; s++) {
+        if (cancel && *cancel)
+            st = rotor_fail(err, ROTOR_ECANCELLED, "rotor_sweep_run_task", "cancelled");
+        else
+            st = rotor_sweep_run_task(in, s, cancel, err);
+    }
+    rotor_campbell c;
+    memset(&c, 0, sizeof c);
+    if (st == ROTOR_OK)
+        st = rotor_campbell_track(in, &c, err);
+    if (st == ROTOR_OK) {
+        r->critical = malloc(sizeof *r->critical * (size_t)(c.n_crossings > 0 ? c.n_crossings : 1));
+        if (!r->critical)
+            st = rotor_fail(err, ROTOR_ENOMEM, "rotor_sweep_run_task", "out of memory");
+        for (int k = 0; r->critical && k < c.n_crossings; k++)
+            if (c.crossings[k].forward) {
+                r->critical[r->n_critical] = c.crossings[k];
+                r->critical[r->n_critical++].shape = -1;
+            }
+        /* a speed of the diagram that failed fails the point: its crossings
+         * could be missing */
+        for (int s = 0; st == ROTOR_OK && s < sw->cfg.n_speeds; s++) {
+            const rotor_point_result *q = rotor_sweep_result(in, s);
+            if (q->status != ROTOR_OK) {
+                st = q->status;
+                *err = q->error;
+            }
+        }
+    }
+    rotor_campbell_free(&c);
+    rotor_sweep_free(in);
+    return st;
+}
+
 static rotor_status run_cell(rotor_sweep *sw, int i, const volatile int *cancel, rotor_error *err)
 {
     rotor_point_result *r = &sw->res[i];
@@ -361,11 +437,19 @@ static rotor_status run_cell(rotor_sweep *sw, int i, const volatile int *cancel,
     rotor_point p;
     rotor_error perr;
     memset(&perr, 0, sizeof perr);
-    rotor_system *own;
+    rotor_system *own = NULL;
     const rotor_system *sys;
-    rotor_status st = point_at(sw, sw->values[i % sw->nx],
-                               sw->ny > 0 ? &sw->values_y[i / sw->nx] : NULL, &p, &own, &sys,
-                               &perr);
+    rotor_status st;
+    if (sw->cfg.analysis == ROTOR_ANALYSIS_CRITICAL_MAP) {
+        /* the point's own Campbell sweep builds its systems */
+        p = sw->base;
+        st = sw->apply(sw->ctx, sw->values[i], &p, &perr);
+        if (st == ROTOR_OK)
+            st = critical_point(sw, &p, r, cancel, &perr);
+        goto ran;
+    }
+    st = point_at(sw, sw->values[i % sw->nx], sw->ny > 0 ? &sw->values_y[i / sw->nx] : NULL, &p,
+                  &own, &sys, &perr);
     if (st == ROTOR_OK) {
         if (sw->cfg.analysis == ROTOR_ANALYSIS_CAMPBELL) {
             int mm = sw->cfg.max_modes;
@@ -379,11 +463,13 @@ static rotor_status run_cell(rotor_sweep *sw, int i, const volatile int *cancel,
                                           &r->n_modes, &perr);
         } else if (sw->cfg.analysis == ROTOR_ANALYSIS_UNBALANCE) {
             st = unbalance_point(sys, &p.run, r, &perr);
+
         } else {
             st = run_time_point(sw, i, sys, &p, r, cancel, &perr);
         }
     }
     rotor_system_free(own);
+ran:
     if (st == ROTOR_ECANCELLED || st == ROTOR_ENOMEM) {
         if (err)
             *err = perr;

@@ -614,8 +614,8 @@ enum MHD_Result srv_route_jobs_list(srv_req *r)
     f.analysis = srv_query(r, "analysis");
     if (f.analysis != NULL && !api_analysis_known(f.analysis))
         return srv_reply_problem(r, 400, "analysis must be response, bifurcation, waterfall, "
-                                         "campbell, regime_map, periodic, continuation or "
-                                         "unbalance_response");
+                                         "campbell, regime_map, periodic, continuation, "
+                                         "unbalance_response or critical_speed_map");
     f.tag = srv_query(r, "tag");
     f.name = srv_query(r, "name");
     f.id_prefix = srv_query(r, "id_prefix");

@@ -1,0 +1,276 @@
+"""The critical speed map (analysis critical_speed_map, docs/api.md,
+docs/model.md s10): at each support stiffness k the swept bearings are
+undamped isotropic springs k, the model loses its damping, and the map
+lists the forward crossings of the 1x line of that model's Campbell
+diagram (refined root finds), ascending; the swept bearings' own stiffness
+curves and where the modes' curves meet them.
+
+Checked through build/rotor run:
+- ROSS's undamped critical speed maps (ross/tests/test_rotor_assembly.py,
+  test_ucs_calc and test_ucs_calc_rotor2, synchronous: the successive
+  forward critical speeds) of its rotor8 (rotor3's shaft and disks) and
+  rotor2, bearings at logspace(6, 11, 20) N/m: every value below the
+  20000 rad/s speed limit, to 1e-7;
+- a Jeffcott rotor (stiff light shaft, a disk at mid-span) whose
+  cylindrical critical speed is sqrt(2 k / M) at every k;
+- each stiffness's critical speeds are bitwise those of a campbell request
+  on the model with those springs, undamped, over the same speeds;
+- constant linear bearings of stiffness k0: the support curve is k0, and
+  the modes' curves meet it at the Campbell critical speeds of the model
+  with k0, to the map's log-linear interpolation;
+- errors with their pointers; the CSV tables hold the document's numbers.
+
+Stdlib only; prints "N passed, N failed" last.
+"""
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
+from harness import ROTOR, check, rotor_result, run as run_tests  # noqa: E402
+
+RHO, E, G_SHEAR = 7810.0, 211e9, 81.2e9   # ROSS's steel
+NU = E / (2 * G_SHEAR) - 1
+UCS_K = [10 ** (6 + 5 * i / 19) for i in range(20)]   # numpy.logspace(6, 11, 20)
+
+
+def disk(od, node, bore=0.05, width=0.07):
+    m = RHO * math.pi / 4 * (od ** 2 - bore ** 2) * width
+    ip = m * (od ** 2 + bore ** 2) / 8
+    return {"node": node, "m": m, "Id": ip / 2 + m * width ** 2 / 12, "Ip": ip}
+
+
+def ross_model(n_el, L, disks):
+    brg = {"type": "linear", "kxx": 1e6, "kyy": 1e6, "cxx": 0, "cyy": 0}
+    return {"shaft": {"E": E, "rho": RHO, "beam": "timoshenko", "nu": NU,
+                      "elements": [{"L": L, "R": 0.025}] * n_el},
+            "disks": disks,
+            "bearings": {"b1": dict(brg, node=1), "b2": dict(brg, node=n_el + 1)},
+            "damping": {"alpha": 0, "beta": 0}, "g": 9.8065, "shaft_gravity": True}
+
+
+def run_map(model, sweep):
+    return rotor_result({"analysis": "critical_speed_map", "preset": "none", "model": model,
+                         "sweep": sweep})
+
+
+# ROSS's synchronous rows (test_ucs_calc: rotor8; test_ucs_calc_rotor2)
+ROSS_ROTOR8 = [
+    [86.90424993, 96.07439757, 102.44368355, 106.4793955, 108.88395104, 110.26337332,
+     111.03737524, 111.46625295, 111.70223863, 111.83158678, 111.9023347, 111.94098589,
+     111.96208851, 111.97360604, 111.97989096, 111.98332019, 111.98519116, 111.98621193,
+     111.98676882, 111.98707265],
+    [288.61681387, 340.2268304, 381.1079096, 409.06350367, 426.3367896, 436.40207642,
+     442.08713715, 445.24635051, 446.98699943, 447.94170533, 448.46406291, 448.7494886,
+     448.90533871, 448.99040391, 449.03682385, 449.0621522, 449.07597137, 449.08351086,
+     449.0876242, 449.08986829],
+    [925.78185127, 1119.90966576, 1392.50590974, 1750.68004093, 2182.0883474,
+     2636.00694936, 3028.14253219, 3302.1410502, 3467.15137752, 3559.91633395,
+     3610.85969749, 3638.66057981, 3653.81442225, 3662.07522781, 3666.57962521,
+     3669.03626945, 3670.37627387, 3671.10725239, 3671.50602245, 3671.72356858],
+    [1115.3680757, 1270.72738636, 1513.13125359, 1856.25476513, 2290.15538281,
+     2763.19618667, 3184.21829187, 3484.87824241, 3668.02539974, 3771.46132472,
+     3828.3605264, 3859.43124229, 3876.37175328, 3885.60756844, 3890.64388364,
+     3893.39070372, 3894.8890089, 3895.7063473, 3896.15223098, 3896.39548013]]
+ROSS_ROTOR2 = [
+    [215.371329, 283.812357, 366.877867, 460.566615, 555.704705, 640.471324, 706.315117,
+     751.667171, 780.222437, 797.164913, 806.859321, 812.290756, 815.297782, 816.951585,
+     817.857830, 818.353436, 818.624175, 818.771986, 818.852657, 818.896678],
+    [1.88802037e03, 2.28476088e03, 2.78000154e03, 3.41117879e03, 4.23129187e03,
+     5.31089177e03, 6.73193403e03, 8.56265868e03, 1.08004453e04, 1.32860389e04,
+     1.56703469e04, 1.75831951e04, 1.88890430e04, 1.96891387e04, 2.01514788e04,
+     2.04110573e04, 2.05547675e04, 2.06337750e04, 2.06770552e04, 2.07007192e04],
+    [4.00701928e03, 4.11399080e03, 4.30342165e03, 4.63058499e03, 5.17436636e03,
+     6.03219769e03, 7.30332537e03, 9.05967180e03, 1.12948065e04, 1.38430517e04,
+     1.63370844e04, 1.83684523e04, 1.97674949e04, 2.06278515e04, 2.11255558e04,
+     2.14050391e04, 2.15597608e04, 2.16448157e04, 2.16914058e04, 2.17168786e04]]
+
+
+def test_ross_undamped_critical_speed_maps():
+    worst, n = 0.0, 0
+    cases = (("rotor8", ross_model(6, 0.25, {"d1": disk(0.28, 3), "d2": disk(0.35, 5)}),
+              5000, 25, ROSS_ROTOR8),
+             ("rotor2", ross_model(2, 0.25, {"d1": disk(0.28, 2)}), 20000, 100, ROSS_ROTOR2))
+    for name, mdl, top, step, rows in cases:
+        cm = run_map(mdl, {"values": UCS_K, "speeds": {"from": 0, "to": top, "step": step}})
+        cm = cm["critical_speed_map"]
+        check(cm["stiffness"] == UCS_K and cm["bearings"] == ["b1", "b2"] and
+              cm["failures"] == [], (name, cm["bearings"], cm["failures"]))
+        for j, row in enumerate(rows):
+            for i, want in enumerate(row):
+                if want >= top:
+                    continue   # beyond the speeds searched
+                got = cm["modes"][j]["speed"][i]
+                rel = abs(got / want - 1)
+                check(rel <= 1e-7, (name, j, i, got, want, rel))
+                worst, n = max(worst, rel), n + 1
+        check(all(x["refined"] for row in cm["critical"] for x in row), name)
+    print("measured: ROSS's synchronous maps of rotor8 and rotor2, %d values, largest relative "
+          "difference %.1e" % (n, worst))
+    check(n >= 120, n)
+
+
+def jeffcott(k=1e6):
+    els = [{"L": 0.25, "R": 0.05}] * 2
+    brg = {"type": "linear", "kxx": k, "kyy": k, "cxx": 300, "cyy": 300}
+    return {"shaft": {"E": 2.1e14, "rho": 1.0, "elements": els},
+            "disks": {"d": {"node": 2, "m": 20.0, "Id": 0.1, "Ip": 0.2}},
+            "bearings": {"b1": dict(brg, node=1), "b2": dict(brg, node=3)},
+            "damping": {"alpha": 1.0, "beta": 1e-5}, "g": 0}
+
+
+def test_jeffcott_cylindrical_critical_speed():
+    ks = [1e5, 1e6, 1e7]
+    cm = run_map(jeffcott(), {"values": ks, "speeds": {"from": 0, "to": 2000, "step": 20}})
+    cm = cm["critical_speed_map"]
+    mass = 20.0 + 1.0 * math.pi * 0.05 ** 2 * 0.5
+    worst = 0.0
+    for i, k in enumerate(ks):
+        want = math.sqrt(2 * k / mass)
+        got = min(cm["critical"][i], key=lambda x: abs(x["speed"] - want))["speed"]
+        worst = max(worst, abs(got / want - 1))
+    print("measured: Jeffcott cylindrical critical speed against sqrt(2 k / M) at k = 1e5, "
+          "1e6, 1e7: largest relative difference %.1e (the shaft's flexibility 2k / (48 E I / "
+          "L^3) <= 5e-5)" % worst)
+    check(worst <= 6e-5, worst)
+
+
+def test_each_stiffness_is_the_campbell_of_its_model():
+    ks = [3e6, 5e7]
+    sp = {"from": 0, "to": 3000, "step": 50}
+    cm = rotor_result({"analysis": "critical_speed_map", "sweep": dict(values=ks, speeds=sp)})
+    cm = cm["critical_speed_map"]
+    check(cm["bearings"] == ["bearing1", "bearing2"], cm["bearings"])
+    for i, k in enumerate(ks):
+        # the paper rotor's ball bearings replaced by undamped springs k
+        spring = {"type": "linear", "kxx": k, "kyy": k, "kxy": 0, "kyx": 0, "cxx": 0,
+                  "cyy": 0, "cxy": 0, "cyx": 0}
+        mdl = {"bearings": {"bearing1": spring, "bearing2": spring},
+               "damping": {"alpha": 0, "beta": 0}}
+        cam = rotor_result({"analysis": "campbell", "model": mdl,
+                            "sweep": dict(sp, param="speed")})["campbell"]
+        want = sorted(x["speed"] for x in cam["crossings"] if x["whirl"] == "forward")
+        got = [x["speed"] for x in cm["critical"][i]]
+        check(got == want and len(got) >= 2, (k, got, want))
+    print("measured: the map's critical speeds at 3e6 and 5e7 N/m are bitwise the Campbell "
+          "diagram's forward crossings of the paper rotor on those springs, undamped")
+
+
+def test_constant_supports_meet_at_their_critical_speeds():
+    k0 = 2.5e7
+    mdl = ross_model(6, 0.25, {"d1": disk(0.28, 3), "d2": disk(0.35, 5)})
+    for b in ("b1", "b2"):
+        mdl["bearings"][b].update({"kxx": k0, "kyy": k0})
+    sp = {"from": 0, "to": 5000, "step": 25}
+    ks = [10 ** (6 + i / 8) for i in range(33)]   # 8 points a decade
+    cm = run_map(mdl, {"values": ks, "speeds": sp})["critical_speed_map"]
+    sup = {s["bearing"]: s for s in cm["support"]}
+    check(set(sup) == {"b1", "b2"} and all(v == k0 for s in sup.values()
+                                           for v in s["kxx"] + s["kyy"]), sup)
+    cam = rotor_result({"analysis": "campbell", "preset": "none", "model": mdl,
+                        "sweep": dict(sp, param="speed")})["campbell"]
+    crit = sorted(x["speed"] for x in cam["crossings"] if x["whirl"] == "forward")
+    worst = 0.0
+    for x in cm["intersections"]:
+        check(abs(x["stiffness"] / k0 - 1) <= 1e-9, x)
+        worst = max(worst, abs(x["speed"] / crit[x["mode"]] - 1))
+    # every mode below the top speed meets both bearings' curves in x and y
+    n_modes = len(cm["modes"])
+    check(len(cm["intersections"]) == 4 * n_modes and n_modes >= 3, (n_modes, cm["intersections"]))
+    print("measured: constant supports %.1e N/m: %d intersections at k0 to 1e-9, their speeds "
+          "against the Campbell critical speeds at k0: %.1e (log-linear interpolation, 8 "
+          "stiffnesses a decade)" % (k0, len(cm["intersections"]), worst))
+    check(worst <= 2e-3, worst)
+
+
+def test_ball_bearing_supports_bracket_the_critical_speed():
+    """The paper rotor's ball bearings: their static tangent (in series
+    with the ring's spring) is stiffer in y (gravity loads them) than in x;
+    the first mode's curve meets the x and y curves on either side of the
+    Campbell diagram's first forward critical speed."""
+    cm = rotor_result({"analysis": "critical_speed_map"})["critical_speed_map"]
+    cam = rotor_result({"analysis": "campbell"})["campbell"]
+    first = min(cam["critical_speeds"])
+    s = cm["support"][0]
+    check(s["bearing"] == "bearing1" and s["kyy"][0] > s["kxx"][0] > 0, s)
+    m0 = {x["direction"]: x["speed"] for x in cm["intersections"]
+          if x["bearing"] == "bearing1" and x["mode"] == 0}
+    print("measured: paper rotor: mode 0 meets bearing1's x curve at %.1f and its y curve at "
+          "%.1f rad/s; the Campbell diagram's first critical speed %.1f" % (m0["x"], m0["y"],
+                                                                            first))
+    check(m0["x"] < first < m0["y"], (m0, first))
+    # the default request: 26 stiffnesses from 1e5 to 1e10 N/m, log-spaced
+    ks = cm["stiffness"]
+    check(len(ks) == 26 and ks[0] == 1e5 and ks[-1] == 1e10 and
+          abs(ks[1] / ks[0] - 10 ** 0.2) < 1e-12, ks[:3])
+
+
+def rotor_validate(req):
+    with tempfile.TemporaryDirectory() as d:
+        p = os.path.join(d, "req.json")
+        with open(p, "w") as f:
+            json.dump(req, f)
+        return subprocess.run([ROTOR, "validate", p], capture_output=True, text=True, timeout=60)
+
+
+def test_errors_have_pointers():
+    bad = [({"param": "speed"}, "/sweep/param"),
+           ({"values": [1e6, -1]}, "/sweep/values/1"),
+           ({"values": [1e6], "points": 5}, "/sweep/values"),
+           ({"points": 1}, "/sweep/points"),
+           ({"bearings": ["nope"]}, "/sweep/bearings/0"),
+           ({"bearings": ["bearing1", "bearing1"]}, "/sweep/bearings/1"),
+           ({"speeds": {"values": [0, 500, 400]}}, "/sweep/speeds"),
+           ({"speeds": {"from": 0, "to": 3000, "step": 50, "param": "G"}}, "/sweep/speeds/param"),
+           ({"step": 10}, "/sweep/step")]
+    for sweep, ptr in bad:
+        p = rotor_validate({"analysis": "critical_speed_map", "sweep": sweep})
+        check(p.returncode != 0 and ('"%s"' % ptr) in p.stdout + p.stderr,
+              (sweep, ptr, p.stdout, p.stderr))
+    # a damper left as it is: an undamped map must sweep it
+    sfd = {"R": 0.06477, "L": 0.02286, "c": 7.62e-5, "mu": 0.02797, "k": 2.5e7}
+    mdl = {"bearings": {"bearing2": {"ring": {"k": 0, "c": 0, "sfd": sfd}}}}
+    p = rotor_validate({"analysis": "critical_speed_map", "model": mdl,
+                        "sweep": {"bearings": ["bearing1"]}})
+    check(p.returncode != 0 and '"/sweep/bearings"' in p.stdout + p.stderr and
+          "squeeze-film" in p.stdout + p.stderr, (p.stdout, p.stderr))
+    # the normalised request states the defaults
+    p = rotor_validate({"analysis": "critical_speed_map"})
+    sw = json.loads(p.stdout)["sweep"]
+    check(sw == {"param": "k", "from": 1e5, "to": 1e10, "points": 26,
+                 "speeds": {"from": 0, "to": 3000, "step": 50},
+                 "bearings": ["bearing1", "bearing2"]}, sw)
+
+
+def test_csv_tables_are_the_document():
+    req = {"analysis": "critical_speed_map", "sweep": {"values": [1e6, 1e8]}}
+    with tempfile.TemporaryDirectory() as d:
+        src = os.path.join(d, "req.json")
+        with open(src, "w") as f:
+            json.dump(req, f)
+        out = {}
+        for t in ("critical_speed_map", "support_intersections"):
+            p = subprocess.run([ROTOR, "run", src, "--csv", "--table", t], capture_output=True,
+                               text=True, timeout=120)
+            check(p.returncode == 0, p.stderr)
+            out[t] = p.stdout.strip().split("\n")
+    cm = rotor_result(req)["critical_speed_map"]
+    rows = out["critical_speed_map"]
+    check(rows[0] == "index,k [N/m],mode,speed [rad/s],whirl_index,refined,problem", rows[0])
+    want = [(i, k, j, x["speed"]) for i, (k, row) in enumerate(zip(cm["stiffness"],
+                                                                   cm["critical"]))
+            for j, x in enumerate(row)]
+    got = [(int(f[0]), float(f[1]), int(f[2]), float(f[3])) for f in
+           (r.split(",") for r in rows[1:])]
+    check(got == want, (got, want))
+    rows = out["support_intersections"]
+    check(rows[0] == "bearing,direction,mode,k [N/m],speed [rad/s]" and
+          len(rows) == 1 + len(cm["intersections"]), rows)
+
+
+if __name__ == "__main__":
+    sys.exit(run_tests([f for n, f in sorted(globals().items())
+                        if n.startswith("test_") and callable(f)]))
