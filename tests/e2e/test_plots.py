@@ -75,6 +75,7 @@ CONTINUATION = {"analysis": "continuation", "speed": 2500, "attitude": "pitch", 
 EXPONENTS = dict(RESPONSE, output={"lyapunov": 2})
 BIF_EXPONENTS = {"analysis": "bifurcation", "output": {"lyapunov": 2}, "solver": FAST,
                  "sweep": {"param": "speed", "from": 1000, "to": 1200, "step": 100}}
+CRITICAL_MAP = {"analysis": "critical_speed_map", "sweep": {"points": 11}}
 RESULTS = {}
 
 
@@ -141,6 +142,7 @@ def test_to_dataframe_equals_the_daemons_csv():
                          ("PERIODIC", [None, "poincare"]),
                          ("CONTINUATION", [None, "bifurcation_points", "multipliers"]),
                          ("EXPONENTS", ["lyapunov"]), ("BIF_EXPONENTS", ["lyapunov"]),
+                         ("CRITICAL_MAP", [None, "support_intersections", "failures"]),
                          ("UNBALANCE", [None, "unbalance_response", "unbalance_peaks",
                                         "failures"])):
         r = result(name)
@@ -442,6 +444,36 @@ def test_mode_shapes_plot():
           paths)
 
 
+def test_critical_speed_map_plot():
+    """The critical speed map: one log-log curve per mode (its speed at
+    each stiffness, null a gap), each swept bearing's kxx and kyy against
+    speed, a circle at each intersection; plot_result draws it."""
+    r = result("CRITICAL_MAP")
+    c = r["critical_speed_map"]
+    fig = plot.critical_speed_map(r)
+    ax = fig.axes[0]
+    check(ax.get_xscale() == "log" and ax.get_yscale() == "log", "not log-log")
+    check(len(c["modes"]) >= 2, c["modes"])
+    for j, m in enumerate(c["modes"]):
+        (line,) = by_gid(fig, "csm-mode-%d" % j)
+        check(np.allclose(line.get_xdata(), c["stiffness"]) and
+              np.allclose(line.get_ydata(), [np.nan if v is None else v for v in m["speed"]],
+                          equal_nan=True), j)
+    for s in c["support"]:
+        (kx,) = by_gid(fig, "csm-support-%s-kxx" % s["bearing"])
+        check(np.allclose(kx.get_xdata(), s["kxx"]) and
+              np.allclose(kx.get_ydata(), c["speeds"]), s["bearing"])
+    for n, x in enumerate(c["intersections"]):
+        (pt,) = by_gid(fig, "csm-intersection-%d" % n)
+        check(list(pt.get_xdata()) == [x["stiffness"]] and list(pt.get_ydata()) == [x["speed"]],
+              x)
+    check(len(c["intersections"]) >= 4, c["intersections"])
+    check(legend_outside(fig, fig.axes[0]), "critical speed map legend inside")
+    paths = plot.plot_result(r, os.path.join(D.tmp.name, "csm"), stem="m", formats=("png", "pdf"))
+    check(sorted(os.path.basename(p) for p in paths) ==
+          ["m-critical_speed_map.pdf", "m-critical_speed_map.png"], paths)
+
+
 def test_unbalance_bode_plot_png_and_pdf():
     """The Bode plot: semi-major axis (µm, log) and the phase of x (degrees)
     against speed, one curve per node; the CLI writes it as PNG and PDF; a
@@ -672,6 +704,7 @@ if __name__ == "__main__":
                               test_regime_map_heat_map_png_and_pdf,
                               test_failed_points_marked_counted_and_explained,
                               test_campbell_damping_ratio_and_lines, test_mode_shapes_plot,
+                              test_critical_speed_map_plot,
                               test_unbalance_bode_plot_png_and_pdf, test_several_shafts_documents,
                               test_draw_command_and_drawing, test_pip_install_in_a_venv,
                               test_notebook_executes], D))

@@ -22,6 +22,9 @@ a matplotlib Figure; nothing is written unless you save it::
   unbalance_response  the Bode plot of the linear unbalance response: the
                orbit's semi-major axis (log) and the phase of x (degrees)
                against speed, one curve per node and excitation line
+  critical_speed_map  the undamped critical speeds against the support
+               stiffness (log-log), the swept bearings' own stiffness over
+               speed, and where the modes meet them
   model        a drawing of the rotor (rotorclient.draw)
   continuation, periodic, stability   plot_stability.py (docs/stability.md)
 
@@ -53,7 +56,7 @@ REGIME_COLOURS = {"period-1": "#1f77b4", "period-n": "#2ca02c", "quasi-periodic"
                   "chaotic": "#d62728", "unresolved": "#7f7f7f", "failed": "#000000"}
 OTHER_REGIME = "#bcbd22"   # a label this client does not know yet
 FAILED_COLOUR = "#d62728"
-LINEAR_ANALYSES = ("campbell", "unbalance_response")   # no run speed, no rub
+LINEAR_ANALYSES = ("campbell", "unbalance_response", "critical_speed_map")   # no run speed, no rub
 LINE_STYLES = ("-", "--", "-.", ":")   # unbalance response: one per excitation line
 FORMATS = ("png", "pdf", "svg")
 SIGNIFICANT = 0.01   # a peak of at least 1 % of the largest amplitude counts
@@ -134,9 +137,10 @@ def swept_text(result):
     if sec is None:
         return ""
     param = r.param
-    values = sec.get("values") or sec.get("speeds") or []
+    values = sec.get("values") or sec.get("stiffness") or sec.get("speeds") or []
     unit = param_unit(param)
-    name = {"speed": "speed Ω", "G": "G", "maneuver.v": "flight speed v"}.get(param, param)
+    name = {"speed": "speed Ω", "G": "G", "maneuver.v": "flight speed v",
+            "k": "support stiffness k"}.get(param, param)
     if not values:
         return "%s swept" % name
     lo, hi = values[0], values[-1]
@@ -639,6 +643,51 @@ def mode_shapes(result, forward_only=True, max_shapes=6, figsize=(9, 5)):
     return _finish(fig)
 
 
+def critical_speed_map(result, figsize=(9, 6)):
+    """The undamped critical speed map: each mode's critical speed against
+    the support stiffness k (log-log, one curve per mode: the j-th lowest
+    forward critical speed), the swept bearings' own stiffness against
+    speed (kxx solid, kyy dashed, grey) and their meetings with the modes
+    (circles, labelled with the speed); failed stiffnesses marked."""
+    r = Result(result)
+    c = r["critical_speed_map"]
+    ks = list(c["stiffness"])
+    fig = _new_figure(figsize)
+    _reserve_reason_space(fig, r)
+    ax = fig.add_subplot()
+    for j, m in enumerate(c.get("modes") or []):
+        sp = [math.nan if v is None else v for v in m["speed"]]
+        ax.plot(ks, sp, "-", marker="o", ms=2.5, lw=1.3, color="C%d" % (j % 10),
+                label="mode %d" % (j + 1), gid="csm-mode-%d" % j)
+    speeds = c.get("speeds") or []
+    for i, s in enumerate(c.get("support") or []):
+        for key, style in (("kxx", "-"), ("kyy", "--")):
+            if s.get(key):
+                ax.plot(s[key], speeds, style, color="0.45", lw=1.0,
+                        label="%s %s" % (s["bearing"], key) if i < 4 else None,
+                        gid="csm-support-%s-%s" % (s["bearing"], key))
+    for n, x in enumerate(c.get("intersections") or []):
+        ax.plot([x["stiffness"]], [x["speed"]], "o", mfc="none", mec="k", ms=6,
+                gid="csm-intersection-%d" % n)
+        ax.annotate("%.0f" % x["speed"], (x["stiffness"], x["speed"]), textcoords="offset points",
+                    xytext=(5, -10), fontsize="x-small")
+    if r.failures:
+        _mark_failures(fig, ax, r, values_of=ks)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    if ks:
+        ax.set_xlim(min(ks), max(ks))
+    crit = [v for m in c.get("modes") or [] for v in m["speed"] if v]
+    if speeds and crit:
+        ax.set_ylim(0.8 * min(crit), max(speeds))
+    ax.set_xlabel("support stiffness k (N/m)")
+    ax.set_ylabel("critical speed (rad/s)")
+    ax.grid(alpha=0.3, which="both")
+    _legend_outside(ax)
+    ax.set_title("Undamped critical speed map: " + title(r), fontsize="medium")
+    return _finish(fig)
+
+
 def model(doc, figsize=None):
     """A drawing of the model of a result, request or model document
     (rotorclient.draw.draw)."""
@@ -649,7 +698,8 @@ def model(doc, figsize=None):
 
 PLOTS = {"orbit": orbit, "spectrum": spectrum, "bifurcation": bifurcation,
          "waterfall": waterfall, "campbell": campbell, "mode_shapes": mode_shapes,
-         "regime_map": regime_map, "unbalance_response": unbalance_response}
+         "regime_map": regime_map, "unbalance_response": unbalance_response,
+         "critical_speed_map": critical_speed_map}
 # continuation, periodic, stability: plot_stability.py (docs/stability.md)
 from . import plot_stability  # noqa: E402
 PLOTS.update(plot_stability.PLOTS)
@@ -666,6 +716,7 @@ def plot_result(result, out_dir, stem="result", kinds=None, formats=("png",), dp
     if not available:
         raise ValueError("nothing to plot: not a result document with orbit, spectrum, "
                          "bifurcation, waterfall, campbell, regime_map, unbalance_response, "
+                         "critical_speed_map, "
                          "continuation or periodic")
     wanted = available if not kinds else [k for k in kinds if k in available]
     missing = sorted(set(kinds or []) - set(available))

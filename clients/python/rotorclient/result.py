@@ -45,10 +45,13 @@ PARAM_UNITS = {"speed": "rad/s", "maneuver.v": "m/s", "v": "m/s", "m": "kg", "Id
 TABLES = ("orbit", "spectrum", "peaks", "poincare", "rub", "bearings", "bifurcation", "waterfall",
           "campbell", "regime_map", "sfd", "failures", "continuation", "bifurcation_points",
           "multipliers", "lyapunov", "unbalance_response", "unbalance_peaks",
-          "campbell_shapes", "campbell_crossings")
-SWEEPS = ("bifurcation", "waterfall", "campbell", "regime_map", "unbalance_response")
+          "campbell_shapes", "campbell_crossings", "critical_speed_map",
+          "support_intersections")
+SWEEPS = ("bifurcation", "waterfall", "campbell", "regime_map", "unbalance_response",
+          "critical_speed_map")
 # the sections whose failures are failed sweep points (r.sweep)
-SWEEP_SECTIONS = ("bifurcation", "waterfall", "campbell", "unbalance_response")
+SWEEP_SECTIONS = ("bifurcation", "waterfall", "campbell", "unbalance_response",
+                  "critical_speed_map")
 
 
 def param_unit(param):
@@ -111,8 +114,8 @@ class Result(dict):
 
     @property
     def sweep(self):
-        """The sweep section (bifurcation, waterfall, campbell or
-        unbalance_response) or None."""
+        """The sweep section (bifurcation, waterfall, campbell,
+        unbalance_response or critical_speed_map) or None."""
         for k in SWEEP_SECTIONS:
             if isinstance(self.get(k), dict):
                 return self[k]
@@ -401,6 +404,30 @@ class Result(dict):
         return ["line", "ratio", "node", "speed [rad/s]", "amplitude [m]",
                 "half_power_low [rad/s]", "half_power_high [rad/s]", "amplification_factor",
                 "refined"], rows
+
+    def _rows_critical_speed_map(self):
+        c = self.get("critical_speed_map")
+        if not isinstance(c, dict):
+            return None
+        rows = []
+        for i, (k, row) in enumerate(zip(c.get("stiffness") or [], c.get("critical") or [])):
+            if row:
+                rows.extend((i, k, j, x.get("speed"), x.get("whirl_index"), x.get("refined"),
+                             None) for j, x in enumerate(row))
+            else:
+                fl = self._failure(i)
+                rows.append((i, k, None, None, None, None,
+                             (fl.get("problem") or {}).get("detail") if fl else None))
+        return ["index", "k [N/m]", "mode", "speed [rad/s]", "whirl_index", "refined",
+                "problem"], rows
+
+    def _rows_support_intersections(self):
+        c = self.get("critical_speed_map")
+        if not isinstance(c, dict):
+            return None
+        rows = [(x.get("bearing"), x.get("direction"), x.get("mode"), x.get("stiffness"),
+                 x.get("speed")) for x in c.get("intersections") or []]
+        return ["bearing", "direction", "mode", "k [N/m]", "speed [rad/s]"], rows
 
     def _rows_failures(self):
         sec = next((self[k] for k in SWEEPS if isinstance(self.get(k), dict)), None)
