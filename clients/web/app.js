@@ -148,7 +148,7 @@ const SWEEP_DEFAULTS = {
 // analyses with no sweep, and those whose points are periodic orbits
 const UNSWEPT = ['response', 'periodic'];
 // the linear analyses over speed: no run speed, no rub, no solver, no DOF
-const LINEAR = ['campbell', 'unbalance_response'];
+const LINEAR = ['campbell', 'unbalance_response', 'critical_speed_map'];
 let presetModel = null;       // the selected preset's model (GET /v1/presets/{name})
 
 function field(name) { return form.elements.namedItem(name); }
@@ -182,7 +182,7 @@ function sweptParam(prefix) {
 /* The swept parameter's own field is not used: grey it out. */
 function disableSwept() {
   const analysis = field('analysis').value;
-  const swept = UNSWEPT.includes(analysis) ? [] : [sweptParam('sweep')];
+  const swept = UNSWEPT.includes(analysis) ? [] : analysis === 'critical_speed_map' ? ['k'] : [sweptParam('sweep')];
   if (analysis === 'regime_map') swept.push(sweptParam('sweep.y'));
   field('speed').disabled = swept.includes('speed');
   field('G').disabled = swept.includes('G');
@@ -254,7 +254,7 @@ function requestFromForm() {
   const preset = document.getElementById('preset').value;
   if (preset && preset !== 'paper') req.preset = preset;
   const sweeping = !UNSWEPT.includes(analysis);
-  const param = sweeping ? sweptParam('sweep') : null;
+  const param = analysis === 'critical_speed_map' ? 'k' : sweeping ? sweptParam('sweep') : null;
   const yparam = analysis === 'regime_map' ? sweptParam('sweep.y') : null;
   if (!LINEAR.includes(analysis) && param !== 'speed' && yparam !== 'speed') req.speed = num('speed');
   req.attitude = field('attitude').value;
@@ -279,7 +279,11 @@ function requestFromForm() {
     const nodes = [...field('output.nodes').selectedOptions].map(o => o.value);
     if (nodes.length && !(nodes.length === 1 && nodes[0] === def)) req.output = Object.assign(req.output || {}, { nodes });
   }
-  if (analysis === 'regime_map') {
+  if (analysis === 'critical_speed_map') {
+    req.sweep = { from: num('csm.from'), to: num('csm.to'), points: num('csm.points'),
+      speeds: { from: 0, to: num('csm.speeds_to'), step: num('csm.speeds_step') } };
+    for (const o of [req.sweep, req.sweep.speeds]) for (const k of Object.keys(o)) if (o[k] === undefined) delete o[k];
+  } else if (analysis === 'regime_map') {
     req.sweep = {
       x: { param, from: num('sweep.from'), to: num('sweep.to'), step: num('sweep.step') },
       y: { param: yparam, from: num('sweep.y.from'), to: num('sweep.y.to'), step: num('sweep.y.step') },
@@ -685,11 +689,12 @@ function chart(kind, opts) {
   const pw = W - L - R, ph = H - T - B;
   const svg = svgEl('svg', { viewBox: `0 0 ${W} ${H}`, role: 'img', 'aria-label': opts.title });
   svg.dataset.kind = kind;
-  const log = !!opts.logY;
+  const log = !!opts.logY, logx = !!opts.logX;
   const ty = v => (log ? (v > 0 ? Math.log10(v) : NaN) : v);
-  const allX = opts.series.flatMap(s => s.x), allY = opts.series.flatMap(s => s.y.map(ty));
+  const tx = v => (logx ? (v > 0 ? Math.log10(v) : NaN) : v);
+  const allX = opts.series.flatMap(s => s.x.map(tx)), allY = opts.series.flatMap(s => s.y.map(ty));
   for (const c of opts.circles || []) { allX.push(c.cx - c.r, c.cx + c.r); allY.push(c.cy - c.r, c.cy + c.r); }
-  let [x0, x1] = opts.xrange || extent(allX);
+  let [x0, x1] = opts.xrange ? opts.xrange.map(tx) : extent(allX);
   let [y0, y1] = opts.yrange ? opts.yrange.map(ty) : extent(allY);
   if (log && !opts.yrange) y0 = Math.max(y0, y1 - 5);   // five decades
   if (opts.equal) { // same metres per pixel on both axes
@@ -702,7 +707,8 @@ function chart(kind, opts) {
     const padX = opts.xrange || !opts.series.some(s => s.points) ? 0 : (x1 - x0) * 0.02;
     [x0, x1, y0, y1] = [x0 - padX, x1 + padX, y0 - padY, y1 + padY];
   }
-  const X = v => L + (v - x0) / (x1 - x0) * pw;
+  const X = v => L + (tx(v) - x0) / (x1 - x0) * pw;
+  const Xraw = v => L + (v - x0) / (x1 - x0) * pw;
   const Y = v => T + ph - (ty(v) - y0) / (y1 - y0) * ph;
   const Yraw = v => T + ph - (v - y0) / (y1 - y0) * ph;
 
@@ -710,9 +716,10 @@ function chart(kind, opts) {
   svgEl('rect', { x: L, y: T, width: pw, height: ph }, svgEl('clipPath', { id: clipId }, svg));
   const grid = svgEl('g', { class: 'grid' }, svg);
   const axes = svgEl('g', { class: 'tick' }, svg);
-  for (const v of ticks(x0, x1, 6)) {
-    svgEl('line', { x1: X(v), x2: X(v), y1: T, y2: T + ph }, grid);
-    svgEl('text', { x: X(v), y: T + ph + 15, 'text-anchor': 'middle' }, axes).textContent = fmt(v);
+  const xt = logx ? ticks(Math.ceil(x0), Math.floor(x1), Math.max(1, Math.floor(x1) - Math.ceil(x0))) : ticks(x0, x1, 6);
+  for (const v of xt) {
+    svgEl('line', { x1: Xraw(v), x2: Xraw(v), y1: T, y2: T + ph }, grid);
+    svgEl('text', { x: Xraw(v), y: T + ph + 15, 'text-anchor': 'middle' }, axes).textContent = logx ? fmt(Math.pow(10, v)) : fmt(v);
   }
   const yt = log ? ticks(Math.ceil(y0), Math.floor(y1), Math.max(1, Math.floor(y1) - Math.ceil(y0))) : ticks(y0, y1, 5);
   for (const v of yt) {
@@ -737,14 +744,14 @@ function chart(kind, opts) {
       const g = svgEl('g', { fill: colour, class: 'series' }, plot);
       if (s.group) g.dataset.group = s.group;
       for (let k = 0; k < s.x.length; k++) {
-        if (!Number.isFinite(s.x[k]) || !Number.isFinite(ty(s.y[k]))) continue;
+        if (!Number.isFinite(tx(s.x[k])) || !Number.isFinite(ty(s.y[k]))) continue;
         svgEl('circle', { cx: X(s.x[k]).toFixed(1), cy: Y(s.y[k]).toFixed(1), r: 1.8 }, g);
         drawn++;
       }
     } else {
       let d = '', pen = false;
       for (let k = 0; k < s.x.length; k++) {
-        if (!Number.isFinite(s.x[k]) || !Number.isFinite(ty(s.y[k]))) { pen = false; continue; }
+        if (!Number.isFinite(tx(s.x[k])) || !Number.isFinite(ty(s.y[k]))) { pen = false; continue; }
         d += (pen ? 'L' : 'M') + X(s.x[k]).toFixed(1) + ' ' + Y(s.y[k]).toFixed(1);
         pen = true;
         drawn++;
@@ -798,7 +805,7 @@ function chart(kind, opts) {
   svg.dataset.points = String(drawn);
   svg.dataset.series = String(opts.series.length);
   svg.dataset.failed = String(failed.length);
-  svg.dataset.xmax = String(x1);
+  svg.dataset.xmax = String(logx ? Math.pow(10, x1) : x1);
   return svg;
 }
 
@@ -987,13 +994,15 @@ const REGIME_COLOURS = {
   chaotic: '#d62728', unresolved: '#7f7f7f',
 };
 const OTHER_REGIME = '#bcbd22';   // a label this dashboard does not know yet
-const PARAM_LABELS = { speed: 'speed Ω (rad/s)', G: 'maneuver load G', 'maneuver.v': 'flight speed v (m/s)' };
-const PARAM_UNITS = { speed: 'rad/s', 'maneuver.v': 'm/s' };
+const PARAM_LABELS = { speed: 'speed Ω (rad/s)', G: 'maneuver load G', 'maneuver.v': 'flight speed v (m/s)',
+  k: 'support stiffness k (N/m)' };
+const PARAM_UNITS = { speed: 'rad/s', 'maneuver.v': 'm/s', k: 'N/m' };
 const paramLabel = p => PARAM_LABELS[p] || p;
 const um = a => a.map(v => (v === null ? NaN : v * UM));
 const opt = { log: false, lines: false };   // plot options from the result panel
 
-const sweepOf = r => r.bifurcation || r.waterfall || r.campbell || r.regime_map || r.unbalance_response || null;
+const sweepOf = r => r.bifurcation || r.waterfall || r.campbell || r.regime_map || r.unbalance_response ||
+  r.critical_speed_map || null;
 const paramOf = r => { const s = sweepOf(r); return s ? s.param || (r.request.sweep || {}).param || 'speed' : null; };
 REGIME_COLOURS['quasi-periodic-forced'] = '#9467bd';
 REGIME_COLOURS.failed = '#000000';
@@ -1107,8 +1116,8 @@ function conditions(r) {
   }
   const param = paramOf(r);
   if (param) {
-    const s = sweepOf(r), v = s.values || s.speeds || [];
-    const name = { speed: 'speed Ω', G: 'G' }[param] || param, unit = PARAM_UNITS[param];
+    const s = sweepOf(r), v = s.values || s.stiffness || s.speeds || [];
+    const name = { speed: 'speed Ω', G: 'G', k: 'support stiffness k' }[param] || param, unit = PARAM_UNITS[param];
     parts.push(v.length ? `${name} swept ${fmt(v[0])}…${fmt(v[v.length - 1])}${unit ? ' ' + unit : ''} (${v.length} points)` : `${name} swept`);
   }
   if (!LINEAR.includes(q.analysis) && param !== 'speed' && q.speed !== undefined) parts.push(`Ω = ${fmt(q.speed)} rad/s`);
@@ -1326,6 +1335,33 @@ function unbalanceCharts(r) {
   return [amp, ph];
 }
 
+/* The undamped critical speed map: each mode's critical speed against the
+ * support stiffness (log-log), the swept bearings' own stiffness against
+ * speed (grey; kxx solid, kyy dashed) and where the modes meet them
+ * (markers with their speeds); failed stiffnesses marked. */
+function criticalMapChart(r) {
+  const c = r.critical_speed_map, ks = c.stiffness;
+  const series = (c.modes || []).map((m, j) => ({ label: `mode ${j + 1}`, x: ks,
+    y: m.speed.map(v => (v === null ? NaN : v)), group: `mode-${j}`, width: 1.6 }));
+  for (const sp of c.support || []) {
+    for (const [key, dash] of [['kxx', 'none'], ['kyy', '5 3']]) {
+      if (sp[key]) series.push({ label: `${sp.bearing} ${key}`, x: sp[key], y: c.speeds, colour: '#777777', dash,
+        width: 1, group: `support-${sp.bearing}-${key}` });
+    }
+  }
+  const crit = (c.modes || []).flatMap(m => m.speed).filter(v => v > 0);
+  const top = c.speeds.length ? Math.max(...c.speeds) : 1;
+  return chart('critical_speed_map', {
+    title: 'Undamped critical speed map: ' + conditions(r), xlabel: 'support stiffness k (N/m)',
+    ylabel: 'critical speed (rad/s)', series, logX: true, logY: true,
+    xrange: ks.length > 1 ? [Math.min(...ks), Math.max(...ks)] : undefined,
+    yrange: crit.length ? [0.8 * Math.min(...crit), top] : undefined,
+    markers: (c.intersections || []).map(x => ({ x: x.stiffness, y: x.speed, label: fmt(x.speed) })),
+    failed: (c.failures || []).map(f => ({ value: f.value, text: failureText(f, 'k') })),
+    failedLabel: `failed (${(c.failures || []).length} of ${ks.length})`,
+  });
+}
+
 function failuresTable(r) {
   const s = sweepOf(r);
   if (!s || !(s.failures || []).length) return null;
@@ -1360,9 +1396,15 @@ function summary(r) {
   // each bearing's largest load over the record (the force on the shaft)
   for (const [b, v] of Object.entries(r.bearings || {})) parts.push(`${b} load max ${fmt(v.max)} N`);
   const s = sweepOf(r);
-  if (s && (s.failures || []).length) parts.push(`${s.failures.length} of ${(s.values || s.speeds || s.regime.flat()).length} points failed`);
+  if (s && (s.failures || []).length) parts.push(`${s.failures.length} of ${(s.values || s.stiffness || s.speeds || s.regime.flat()).length} points failed`);
   if (r.regime_map) parts.push(Object.entries(r.regime_map.counts).map(([k, v]) => `${v} ${k}`).join(', '));
   if (r.campbell) parts.push('critical speeds ' + r.campbell.critical_speeds.map(v => fmt(v)).join(', ') + ' rad/s');
+  if (r.critical_speed_map) {
+    // where the modes meet the bearings' own stiffness: the critical speeds they predict
+    const by = {};
+    for (const x of r.critical_speed_map.intersections || []) (by[`mode ${x.mode + 1}`] = by[`mode ${x.mode + 1}`] || []).push(x.speed);
+    for (const [m, v] of Object.entries(by)) parts.push(`${m} meets the bearings at ${fmt(Math.min(...v))}…${fmt(Math.max(...v))} rad/s`);
+  }
   for (const l of (r.unbalance_response && r.unbalance_response.lines) || []) {
     for (const e of l.nodes || []) {
       // each node's resonance peaks (found between the speeds) with API 684's
@@ -1422,6 +1464,7 @@ function renderRuns() {
     if (r.regime_map) figures.push(figure(regimeMapChart(r), stem + '-map.png'));
     if (r.campbell) campbellCharts(r).forEach((svg, i) => figures.push(figure(svg, stem + ['-campbell.png', '-zeta.png', '-shapes.png'][i])));
     if (r.unbalance_response) unbalanceCharts(r).forEach((svg, i) => figures.push(figure(svg, stem + (i ? '-phase.png' : '-bode.png'))));
+    if (r.critical_speed_map) figures.push(figure(criticalMapChart(r), stem + '-critical_speed_map.png'));
     // stability.js: continuation, Floquet multipliers, Lyapunov exponents
     for (const [member, draw] of ((window.RotordStability && window.RotordStability.plots) || [])) {
       const svg = r[member] && draw(r);
@@ -1495,9 +1538,11 @@ function csvTables(r) {
     multipliers: r.periodic || r.continuation,
     lyapunov: r.lyapunov || (r.bifurcation && r.bifurcation.lyapunov),
     unbalance_response: r.unbalance_response, unbalance_peaks: r.unbalance_response,
+    critical_speed_map: r.critical_speed_map, support_intersections: r.critical_speed_map,
   };
   const names = Object.keys(has).filter(t => has[t]);
-  const main = ['bifurcation', 'waterfall', 'campbell', 'regime_map', 'continuation', 'unbalance_response'].find(t => r[t]) ||
+  const main = ['bifurcation', 'waterfall', 'campbell', 'regime_map', 'continuation', 'unbalance_response',
+    'critical_speed_map'].find(t => r[t]) ||
     (r.periodic ? 'multipliers' : 'orbit');
   return names.includes(main) ? [main].concat(names.filter(t => t !== main)) : names;
 }

@@ -252,6 +252,47 @@ async function main() {
       ubSummary.includes(`disk1 1x peak ${four(pk[4] * 1e6)} µm at ${four(pk[3])} rad/s, AF ${four(pk[7])}`),
       `${ubSummary} | ${pkText.slice(0, 2)}`);
 
+    // The critical speed map: the support stiffness and the speeds, attitude and G; no speed, rub or solver.
+    await page.selectOption('select[name=analysis]', 'critical_speed_map');
+    const csmForm = {
+      k: await visible('input[name="csm.from"]'), speedsTo: await visible('input[name="csm.speeds_to"]'),
+      sweep: await visible('input[name="sweep.from"]'), attitude: await visible('select[name=attitude]'),
+      speed: await visible('input[name=speed]'), rub: await visible('fieldset.rub'),
+      solver: await visible('input[name="solver.transient_revs"]'),
+    };
+    check('critical speed map: the stiffness range and the speeds, attitude and G; no run speed, rub, solver or speed sweep',
+      csmForm.k && csmForm.speedsTo && !csmForm.sweep && csmForm.attitude && !csmForm.speed && !csmForm.rub &&
+      !csmForm.solver, JSON.stringify(csmForm));
+    await page.selectOption('select[name=attitude]', 'none');
+    await page.fill('input[name="csm.points"]', '6');
+    const csmReq = JSON.parse(await page.textContent('#request-json'));
+    check('the form builds the critical_speed_map request', JSON.stringify(csmReq) === JSON.stringify({
+      analysis: 'critical_speed_map', attitude: 'none', G: 5,
+      sweep: { from: 1e5, to: 1e10, points: 6, speeds: { from: 0, to: 3000, step: 50 } } }), JSON.stringify(csmReq));
+    await page.click('#submit');
+    const csm = await page.waitForSelector('#plots svg[data-kind=critical_speed_map]', { timeout: 30000 });
+    const csmGet = p => page.evaluate(async ([p, token]) => (await fetch(p, { headers: { Authorization: 'Bearer ' + token } })).json(),
+      [p, TOKEN]);
+    const csmId = (await csmGet('/v1/jobs?limit=100')).jobs.find(j => j.analysis === 'critical_speed_map' && j.status === 'successful').id;
+    const csmDoc = (await csmGet(`/v1/jobs/${csmId}/result`)).critical_speed_map;
+    const csmInfo = await csm.evaluate(s => ({ series: Number(s.dataset.series),
+      marks: [...s.querySelectorAll('circle.marker')].map(c => [Number(c.dataset.x), Number(c.dataset.y)]),
+      groups: [...s.querySelectorAll('[data-group]')].map(g => g.dataset.group),
+      labels: [...s.querySelectorAll('text')].map(t => t.textContent) }));
+    check('the map is drawn: a curve per mode against k (log-log), the bearings\' kxx and kyy, a marker at each intersection',
+      csmInfo.series === csmDoc.modes.length + 2 * csmDoc.support.length && csmDoc.modes.length >= 2 &&
+      csmInfo.groups.includes('mode-0') && csmInfo.groups.includes('support-bearing1-kyy') &&
+      JSON.stringify(csmInfo.marks) === JSON.stringify(csmDoc.intersections.map(x => [x.stiffness, x.speed])) &&
+      csmInfo.labels.includes('support stiffness k (N/m)') && csmInfo.labels.includes('1.0e+10'),
+      JSON.stringify(csmInfo).slice(0, 600));
+    const csmSummary = await page.textContent('#result-summary');
+    const m1 = csmDoc.intersections.filter(x => x.mode === 0).map(x => x.speed);
+    check('the summary says where the first mode meets the bearings (the critical speeds they predict)',
+      csmSummary.includes(`mode 1 meets the bearings at ${four(Math.min(...m1))}…${four(Math.max(...m1))} rad/s`), csmSummary);
+    const csmCsv = await page.$$eval('#csv-table option', os => os.map(o => o.value).join(' '));
+    check('its CSV tables: critical_speed_map, failures, support_intersections',
+      csmCsv === 'critical_speed_map failures support_intersections', csmCsv);
+
     // Cancel a long sweep from the job list.
     await page.selectOption('select[name=analysis]', 'bifurcation');
     await page.fill('input[name="sweep.step"]', '2');
