@@ -1024,7 +1024,7 @@ static void parse_cs_sweep(const json_t *doc, api_request *req, const json_t *mo
             api_errors_add(e, bj ? "/sweep/bearings" : "/sweep", "%s", err.msg);
         free(p);
     }
-    parse_sweep_dof(json_object(), req, model_ok, e);
+    parse_sweep_dof(NULL, req, model_ok, e);   /* the default DOF: none is kept */
 }
 
 static void parse_sweep(const json_t *doc, api_request *req, const json_t *model_json,

@@ -39,6 +39,10 @@ UNBALANCE = {"analysis": "unbalance_response", "preset": "twin-spool",
 with open(os.path.join(HERE, "..", "..", "examples", "campbell-bearing-table.json")) as f:
     TABLE = json.load(f)
 TABLE["sweep"] = {"param": "speed", "from": 300, "to": 500, "step": 100}
+# a critical speed map of the twin-spool rig: its ball bearings become
+# springs, the inter-shaft one is left as it is
+CRITICAL = {"analysis": "critical_speed_map", "preset": "twin-spool",
+            "sweep": {"values": [1e6, 1e8], "speeds": {"from": 0, "to": 2000, "step": 250}}}
 DIVERGE = {"analysis": "response", "speed": 2400, "rub": {"disk1": True, "disk2": True},
            "model": {"disks": {"disk1": {"rub": {"mu": 0.3}}}},
            "solver": {"transient_revs": 50, "record_revs": 16, "steps_per_rev": 64}}
@@ -150,7 +154,7 @@ def main():
         return 0
     req, bad, sweep, div = write(RESPONSE), write({"analysis": "response", "G": -1}), \
         write(SWEEP), write(DIVERGE)
-    unb, tab = write(UNBALANCE), write(TABLE)
+    unb, tab, crit = write(UNBALANCE), write(TABLE), write(CRITICAL)
     try:
         cli("rotor preset paper", ["preset", "paper"], 0)
         cli("rotor validate (good)", ["validate", req], 0)
@@ -164,9 +168,11 @@ def main():
                                                          os.devnull], 0)
         cli("rotor run Campbell over a bearing table", ["run", tab, "--threads", "2", "-o",
                                                         os.devnull], 0)
+        cli("rotor run critical speed map, two spools", ["run", crit, "--threads", "2", "-o",
+                                                         os.devnull], 0)
         daemon_session()
     finally:
-        for f in (req, bad, sweep, div, unb, tab):
+        for f in (req, bad, sweep, div, unb, tab, crit):
             os.unlink(f)
     failed = results.count(False)
     print("%d passed, %d failed" % (len(results) - failed, failed))
