@@ -201,6 +201,27 @@ def test_map_failures_are_named():
     check(row.get("failed_points") == "1 of 2", row)
 
 
+def test_batch_summary_of_linear_analyses():
+    """A Campbell diagram's row has its critical speeds and their log
+    decrements; a critical speed map's the speeds where its modes meet the
+    bearings, low-high."""
+    job = client().submit({"analysis": "campbell"})
+    client().wait(job["id"], timeout=60)
+    res = client().result(job["id"])
+    row = batch.summarise(res)
+    fw = sorted((x for x in res["campbell"]["crossings"] if x["whirl"] == "forward"),
+                key=lambda x: x["speed"])
+    check(row["critical_speeds [rad/s]"].split() == ["%.1f" % x["speed"] for x in fw] and
+          row["critical_log_decs"].split() == ["%.3f" % x["log_dec"] for x in fw], row)
+    job = client().submit({"analysis": "critical_speed_map", "sweep": {"points": 11}})
+    client().wait(job["id"], timeout=60)
+    res = client().result(job["id"])
+    row = batch.summarise(res)
+    m0 = [x["speed"] for x in res["critical_speed_map"]["intersections"] if x["mode"] == 0]
+    check(row["bearing_critical_speeds [rad/s]"].split()[0] ==
+          "%.1f-%.1f" % (min(m0), max(m0)) and row["failed_points"] == "0 of 11", row)
+
+
 def test_grid_expansion():
     # rub=on,off asks the daemon for the model's disks (ModelInfo): here the
     # paper preset's
@@ -363,7 +384,8 @@ def main():
     try:
         return run([test_submit_wait_result, test_problem_exceptions, test_queue_full,
                     test_events_validate_preset, test_cli_commands,
-                    test_map_failures_are_named, test_grid_expansion,
+                    test_map_failures_are_named, test_batch_summary_of_linear_analyses,
+                    test_grid_expansion,
                     test_batch_jsonl_rerun_and_progress,
                     test_batch_survives_restart, test_plot])
     finally:

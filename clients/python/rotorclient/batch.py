@@ -229,7 +229,10 @@ def summarise(result):
     regimes, failed points and critical speeds; for an unbalance response
     the first node's largest semi-major axis and its speed, and its
     resonance peaks' speeds and amplification factors ("-" where a
-    half-power speed is outside the sweep)."""
+    half-power speed is outside the sweep); for a Campbell diagram the
+    critical speeds and their modes' logarithmic decrements; for a critical
+    speed map the speeds where each mode meets the bearings' own stiffness
+    (low-high over the bearings and directions)."""
     row = {}
     orbit = result.get("orbit") or []
     if orbit:
@@ -260,7 +263,7 @@ def summarise(result):
         for name, b in sorted(bearings.items()):
             row["%s max_load [N]" % name] = b.get("max")
     sweep = (result.get("bifurcation") or result.get("waterfall") or result.get("campbell") or
-             result.get("unbalance_response"))
+             result.get("unbalance_response") or result.get("critical_speed_map"))
     bif = result.get("bifurcation")
     if bif:
         counts = {}
@@ -268,7 +271,7 @@ def summarise(result):
             counts[reg] = counts.get(reg, 0) + 1
         row["regime"] = " ".join("%s:%d" % kv for kv in sorted(counts.items()))
     if isinstance(sweep, dict):
-        n = len(sweep.get("values") or sweep.get("speeds") or [])
+        n = len(sweep.get("values") or sweep.get("stiffness") or sweep.get("speeds") or [])
         row["failed_points"] = "%d of %d" % (len(sweep.get("failures") or []), n)
     rmap = result.get("regime_map")
     if isinstance(rmap, dict):   # its cells
@@ -279,6 +282,19 @@ def summarise(result):
     if camp:
         row["critical_speeds [rad/s]"] = " ".join("%.1f" % s
                                                   for s in camp.get("critical_speeds", []))
+        # their modes' logarithmic decrements, in the same order
+        fw = sorted((x for x in camp.get("crossings") or [] if x.get("whirl") == "forward"),
+                    key=lambda x: x["speed"])
+        row["critical_log_decs"] = " ".join("-" if x.get("log_dec") is None else
+                                            "%.3f" % x["log_dec"] for x in fw)
+    cmap = result.get("critical_speed_map")
+    if isinstance(cmap, dict):   # where each mode meets the bearings' own stiffness
+        by_mode = {}
+        for x in cmap.get("intersections") or []:
+            by_mode.setdefault(x["mode"], []).append(x["speed"])
+        row["bearing_critical_speeds [rad/s]"] = " ".join(
+            "%.1f" % min(v) if max(v) - min(v) < 0.05 else "%.1f-%.1f" % (min(v), max(v))
+            for _, v in sorted(by_mode.items()))
     unb = result.get("unbalance_response")
     if isinstance(unb, dict) and unb.get("lines") and unb["lines"][0].get("nodes"):
         e = unb["lines"][0]["nodes"][0]
