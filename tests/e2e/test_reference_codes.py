@@ -32,6 +32,16 @@ ends. ROSS's nodes count from 0, rotord's from 1.
   reports the phase as a lag; rotord's x_phase is the phasor's argument
   (x = amp cos(w t + phase)), so the probe's phase is minus ROSS's.
 
+- rotor3 at 2000 rad/s (test_kappa_rotor3): its first two roots; rotor4
+  (rotor3's model, undamped) with 1e-3 kg m at ROSS node 2, then also at
+  node 3 (test_freq_response_w_force): |x| and |y| at node 0 at 150, 300
+  and 450 rad/s; the static deformation at every node of rotor5 and rotor6
+  (bearings at ROSS nodes 2 and 8, overhung ends; massless probe disks give
+  each node's position) and their bearing reactions (ROSS's shear-force
+  jumps, 4 decimals), rotor3's reactions, and rotor3 with a 1 kg point mass
+  on its bearing node 0 (test_static_analysis_rotor5/6/3,
+  test_static_bearing_with_disks).
+
 - Friswell, Penny, Garvey and Lees, Dynamics of Rotating Machines (2010),
   examples 5.9.1 (isotropic bearings), 5.9.2 (anisotropic), 5.9.5
   (damped bearings, 3e3 N s/m) and 5.9.9 (overhung disk), as ROSS's
@@ -48,6 +58,7 @@ ends. ROSS's nodes count from 0, rotord's from 1.
   stiffnesses 1.5 and 0.5 MN/m at 45 degrees) at rest, every digit.
 
 Stdlib only."""
+import json
 import math
 import os
 import sys
@@ -185,6 +196,98 @@ def test_rotor3_unbalance_response():
     print("measured: ROSS rotor3 unbalance response (probe amplitude, phase, major axis), "
           "largest difference %.1e" % err)
     check(err < 1e-7, err)
+
+
+def test_rotor3_at_2000_rad_s():
+    # test_kappa_rotor3: the first two roots of rotor3 at 2000 rad/s
+    f = campbell(model(6, {"d1": disk(0.28, 3), "d2": disk(0.35, 5)}, 1e6, 0.8e6), [2000])[0]
+    err = max(rel(f[0], 77.37957042), rel(f[1], 88.98733511566752))
+    print("measured: ROSS rotor3 at 2000 rad/s, first two roots, largest relative difference "
+          "%.1e" % err)
+    check(err < 1e-9, f[:2])
+
+
+def test_rotor4_unbalance_response_one_and_two_unbalances():
+    # test_freq_response_w_force: rotor4 (rotor3's model), undamped, 1e-3 kg m
+    # at ROSS node 2 (the 0.28 m disk), then also at node 3 (no disk there: a
+    # 1e-9 kg carrier); |x|, |y| at ROSS node 0 at 150, 300, 450 rad/s
+    w = [150.0, 300.0, 450.0]
+    ross = [{"x": [1.14259057e-06, 1.88932819e-04, 4.50376020e-05],
+             "y": [3.02252319e-06, 1.50551126e-04, 4.98323245e-05]},
+            {"x": [4.80337594e-06, 2.31170438e-04, 6.90062268e-05],
+             "y": [3.15307288e-06, 1.87793923e-04, 8.08531462e-05]}]
+    err = 0
+    for two, want in zip((False, True), ross):
+        disks = {"d1": disk(0.28, 3), "d2": disk(0.35, 5)}
+        disks["d1"]["e"] = 1e-3 / disks["d1"]["m"]
+        if two:
+            disks["u3"] = {"node": 4, "m": 1e-9, "Id": 0, "Ip": 0, "e": 1e6}
+        u = run({"analysis": "unbalance_response", "preset": "none",
+                 "model": model(6, disks, 1e6, 0.8e6), "sweep": {"param": "speed", "values": w},
+                 "output": {"nodes": ["node1"]}})["unbalance_response"]
+        nd = u["lines"][0]["nodes"][0]
+        for i in range(3):
+            err = max(err, rel(nd["x_amp"][i], want["x"][i]), rel(nd["y_amp"][i], want["y"][i]))
+    print("measured: ROSS rotor4 unbalance response, one and two unbalances, 12 amplitudes: "
+          "largest relative difference %.1e" % err)
+    check(err < 1e-7, err)
+
+
+def static_with_probes(mdl, n_nodes):
+    """The static state with a massless probe disk at every node without a
+    disk (rotord reports the static position of disks and bearings)."""
+    mdl = json.loads(json.dumps(mdl))
+    used = {d["node"] for d in mdl["disks"].values()}
+    for k in range(1, n_nodes + 1):
+        if k not in used:
+            mdl["disks"]["p%02d" % k] = {"node": k, "m": 0, "Id": 0, "Ip": 0}
+    st = run({"analysis": "response", "preset": "none", "model": mdl, "speed": 100,
+              "solver": {"transient_revs": 0, "record_revs": 8}})["model"]
+    at = {d["node"]: st["static"][name]["y"] for name, d in mdl["disks"].items()}
+    return st, [at[k] for k in range(1, n_nodes + 1)]
+
+
+def test_static_overhung_rotors_and_reactions():
+    # test_static_analysis_rotor5 and _rotor6: 10 elements, bearings at ROSS
+    # nodes 2 and 8 (overhung ends), the deformation at every node (static y
+    # less the line through the bearings) and the reactions (the jumps of
+    # ROSS's shear force, printed to 4 decimals); test_static_analysis_rotor3's
+    # reactions; rotor3 with a 1 kg point mass on its bearing node 0
+    # (test_static_bearing_with_disks)
+    cases = {
+        "rotor5": ({"d1": disk(0.28, 5), "d2": disk(0.35, 7)},
+                   [8.12651626e-04, 4.08939282e-04, None, -4.05876595e-04, -7.15824882e-04,
+                    -8.36443708e-04, -7.35964234e-04, -4.23416398e-04, None, 4.28859620e-04,
+                    8.52492302e-04], (75.1908 + 494.2745, 556.1716 + 75.1908)),
+        "rotor6": ({"d1": disk(0.28, 6), "d2": disk(0.35, 11)},
+                   [-1.03951876e-04, -4.93624668e-05, None, 3.74213098e-05, 7.66066703e-05,
+                    1.29084322e-04, 1.85016673e-04, 1.72933811e-04, None, -3.96409257e-04,
+                    -9.20006704e-04], (75.1908 + 104.1544, 441.0093 + 580.4733))}
+    worst_d = worst_r = 0
+    for name, (disks, defl, reac) in cases.items():
+        mdl = model(10, disks, 1e6, 1e6)
+        mdl["bearings"]["b1"]["node"], mdl["bearings"]["b2"]["node"] = 3, 9
+        st, ys = static_with_probes(mdl, 11)
+        for k, want in enumerate(defl):
+            if want is not None:   # the bearing nodes: ROSS's residual of 1e-11 m
+                d = ys[k] - (ys[2] + (ys[8] - ys[2]) * (0.25 * k - 0.5) / 1.5)
+                worst_d = max(worst_d, rel(d, want))
+        worst_r = max(worst_r, rel(st["bearing_loads"]["b1"]["y"], reac[0]),
+                      rel(st["bearing_loads"]["b2"]["y"], reac[1]))
+    st, _ = static_with_probes(model(6, {"d1": disk(0.28, 3), "d2": disk(0.35, 5)}, 1e6, 0.8e6), 7)
+    worst_r3 = max(rel(st["bearing_loads"]["b1"]["y"], 494.274533),
+                   rel(st["bearing_loads"]["b2"]["y"], 556.171636))
+    mdl = model(6, {"d1": disk(0.28, 3), "d2": disk(0.35, 5),
+                    "d0": {"node": 1, "m": 1.0, "Id": 0, "Ip": 0}}, 1e6, 0.8e6)
+    st, ys = static_with_probes(mdl, 7)
+    worst_r3 = max(worst_r3, rel(st["bearing_loads"]["b1"]["y"], 504.08103349786404))
+    want = [-4.51249080e-04, -7.88420862e-04, -9.18114186e-04, -8.08560214e-04, -4.68788883e-04]
+    for k in range(1, 6):
+        worst_d = max(worst_d, rel(ys[k] - (ys[0] + (ys[6] - ys[0]) * k / 6), want[k - 1]))
+    print("measured: ROSS rotor5, rotor6 (overhung) and rotor3 with a mass on its bearing node: "
+          "static deformations %.1e, reactions %.1e (ROSS prints 4 decimals), rotor3's "
+          "reactions %.1e (relative)" % (worst_d, worst_r, worst_r3))
+    check(worst_d < 1e-6 and worst_r < 2e-6 and worst_r3 < 1e-8, (worst_d, worst_r, worst_r3))
 
 
 def close_to_printed(got, printed):
