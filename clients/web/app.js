@@ -1398,7 +1398,12 @@ function summary(r) {
   const s = sweepOf(r);
   if (s && (s.failures || []).length) parts.push(`${s.failures.length} of ${(s.values || s.stiffness || s.speeds || s.regime.flat()).length} points failed`);
   if (r.regime_map) parts.push(Object.entries(r.regime_map.counts).map(([k, v]) => `${v} ${k}`).join(', '));
-  if (r.campbell) parts.push('critical speeds ' + r.campbell.critical_speeds.map(v => fmt(v)).join(', ') + ' rad/s');
+  if (r.campbell) {
+    // with each critical speed's log decrement (its mode's damping there)
+    const fw = (r.campbell.crossings || []).filter(x => x.whirl === 'forward').sort((a, b) => a.speed - b.speed);
+    parts.push('critical speeds ' + (fw.length ? fw.map(x => fmt(x.speed) + (x.log_dec === undefined || x.log_dec === null ? '' :
+      ` (δ ${fmt(x.log_dec)})`)) : r.campbell.critical_speeds.map(v => fmt(v))).join(', ') + ' rad/s');
+  }
   if (r.critical_speed_map) {
     // where the modes meet the bearings' own stiffness: the critical speeds they predict
     const by = {};

@@ -187,6 +187,9 @@ async function main() {
     check('the Campbell chart has the modes, the 1x line and the critical speeds',
       Number(await camp.getAttribute('data-series')) === 13 && campText.includes('1x (f = Ω)') &&
       ['579', '1715', '2915'].every(c => campText.includes(c)), campText.slice(-8).join('|'));
+    const campSummary = await page.textContent('#result-summary');
+    check('the summary lists the critical speeds with their log decrements',
+      /critical speeds 579\.?\d* \(δ [0-9.]+\), 1715\.?\d* \(δ [0-9.]+\), 2915\.?\d* \(δ [0-9.]+\) rad\/s/.test(campSummary), campSummary);
     const shapes = await page.$eval('#plots svg[data-kind=mode-shapes]', s => ({ series: s.dataset.series,
       legend: [...s.querySelectorAll('.legend-label')].map(t => t.textContent),
       groups: [...s.querySelectorAll('[data-group]')].map(g => g.dataset.group) }));
