@@ -8,7 +8,7 @@
 const char *const api_analysis_names[] = {"response", "bifurcation", "waterfall",
                                           "campbell", "regime_map",  "periodic",
                                           "continuation", "unbalance_response",
-                                          "critical_speed_map", NULL};
+                                          "critical_speed_map", "frequency_response", NULL};
 
 int api_analysis_known(const char *name)
 {

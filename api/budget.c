@@ -242,6 +242,15 @@ void api_budget_estimate(const api_request *req, api_budget *out)
         numbers = points * (1 + 4.0 * API_CAMPBELL_MODES) + speeds * 4.0 * ROTOR_MAX_BEARINGS;
         break;
     }
+    case ROTOR_ANALYSIS_FREQUENCY_RESPONSE: {
+        /* one solve per frequency, the system linearised at the run speed */
+        double per_point = CAMPBELL_S_BASE + UNBALANCE_S_PER_DOF3 * dof * dof * dof;
+        out->cpu_s = build_s + points * per_point;
+        if (per_point > out->uncancellable_s)
+            out->uncancellable_s = per_point;
+        numbers = points * (1 + req->n_out * 4.0);
+        break;
+    }
     case ROTOR_ANALYSIS_UNBALANCE: {
         /* one line per spin ratio: at most one per shaft */
         double lines = req->base.model.n_shafts > 0 ? req->base.model.n_shafts : 1;
@@ -282,6 +291,8 @@ void api_budget_check(const api_request *req, api_errors *e)
                        req->analysis == ROTOR_ANALYSIS_CAMPBELL ||
                                req->analysis == ROTOR_ANALYSIS_UNBALANCE
                            ? "/sweep (speeds)"
+                       : req->analysis == ROTOR_ANALYSIS_FREQUENCY_RESPONSE
+                           ? "/sweep (frequencies)"
                        : req->analysis == ROTOR_ANALYSIS_CRITICAL_MAP
                            ? "/sweep (points) or /sweep/speeds"
                        : req->analysis == ROTOR_ANALYSIS_CONTINUATION

@@ -112,7 +112,7 @@ static const char *param_unit(const char *param)
     static const struct {
         const char *name, *unit;
     } units[] = {
-        {"speed", "rad/s"}, {"maneuver.v", "m/s"}, {"v", "m/s"}, {"m", "kg"},
+        {"speed", "rad/s"}, {"frequency", "rad/s"}, {"maneuver.v", "m/s"}, {"v", "m/s"}, {"m", "kg"},
         {"Id", "kg m^2"}, {"Ip", "kg m^2"}, {"e", "m"}, {"phase", "rad"}, {"delta", "m"},
         {"k_o", "N/m"}, {"Kb", "N/m^1.5"}, {"delta0", "m"}, {"r_i", "m"}, {"R_o", "m"},
         {"k", "N/m"}, {"c", "N s/m"}, {"kxx", "N/m"}, {"kyy", "N/m"}, {"kxy", "N/m"},
@@ -314,7 +314,8 @@ static table_status table_bearings(FILE *f, const json_t *doc)
 static const json_t *sweep_section(const json_t *doc)
 {
     static const char *const names[] = {"bifurcation", "waterfall", "campbell", "regime_map",
-                                        "unbalance_response", "critical_speed_map"};
+                                        "unbalance_response", "critical_speed_map",
+                                        "frequency_response"};
     for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
         const json_t *s = json_object_get(doc, names[i]);
         if (json_is_object(s))
@@ -615,6 +616,35 @@ static table_status table_critical_map(FILE *f, const json_t *doc)
             sep(f);
             if (!n)
                 put_failure_detail(f, failure_of(c, i));
+            eol(f);
+        }
+    }
+    return TABLE_OK;
+}
+
+/* frequency_response: node, frequency [rad/s], x_amp [m/N], x_phase [rad],
+ * y_amp [m/N], y_phase [rad].  One row per (node, frequency); empty where
+ * the frequency failed. */
+static table_status table_frequency(FILE *f, const json_t *doc)
+{
+    const json_t *fr = json_object_get(doc, "frequency_response");
+    if (!json_is_object(fr))
+        return TABLE_ABSENT;
+    if (!f)
+        return TABLE_OK;
+    static const char *const cols[] = {"x_amp", "x_phase", "y_amp", "y_phase"};
+    const json_t *ws = array_member(fr, "frequencies"), *node;
+    fputs("node,frequency [rad/s],x_amp [m/N],x_phase [rad],y_amp [m/N],y_phase [rad]\n", f);
+    size_t k;
+    json_array_foreach(array_member(fr, "nodes"), k, node) {
+        for (size_t i = 0; i < json_array_size(ws); i++) {
+            put_text(f, str_member(node, "node"));
+            sep(f);
+            put_json(f, json_array_get(ws, i));
+            for (size_t c = 0; c < 4; c++) {
+                sep(f);
+                put_json(f, json_array_get(array_member(node, cols[c]), i));
+            }
             eol(f);
         }
     }
@@ -1007,6 +1037,7 @@ static const struct {
     {"campbell_crossings", table_campbell_crossings},
     {"critical_speed_map", table_critical_map},
     {"support_intersections", table_support_intersections},
+    {"frequency_response", table_frequency},
 };
 #define N_TABLES (sizeof tables / sizeof tables[0])
 
@@ -1016,7 +1047,7 @@ static const char *default_table(const json_t *doc)
 {
     static const char *const order[] = {"bifurcation", "waterfall", "campbell", "regime_map",
                                         "continuation", "unbalance_response",
-                                        "critical_speed_map", "orbit"};
+                                        "critical_speed_map", "frequency_response", "orbit"};
     for (size_t i = 0; i < sizeof order / sizeof order[0]; i++)
         if (json_object_get(doc, order[i]))
             return order[i];

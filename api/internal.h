@@ -159,8 +159,9 @@ int api_dof_in(const rotor_system *sys, api_node_ref ref);
 
 typedef enum api_param_kind {
     API_PARAM_SPEED = 0, API_PARAM_G, API_PARAM_V, API_PARAM_MODEL,
-    API_PARAM_SUPPORT    /* a critical speed map's support stiffness: index is
+    API_PARAM_SUPPORT,   /* a critical speed map's support stiffness: index is
                             the mask of the bearings it sets (rotor_model_support) */
+    API_PARAM_FREQUENCY  /* a frequency response's excitation frequency */
 } api_param_kind;
 
 typedef enum api_param_target {
@@ -222,6 +223,10 @@ typedef struct api_request {
     double cont_from, cont_to, cont_step;   /* continuation's range and first step */
     int cont_max_points;
     int cont_doubled;
+    /* frequency_response: sweep.input, the DOF of the unit force */
+    char input_name[API_NAME_LEN + 2];
+    api_node_ref input_ref;
+    int input_comp;                   /* 0: x, 1: y */
     /* critical_speed_map: the Campbell speeds of each stiffness (owned) */
     double *cs_speeds;
     int n_cs_speeds;

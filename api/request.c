@@ -34,6 +34,10 @@ static const char *const OUTPUT_KEYS[] = {"nodes", "max_points", "spectrum_max_o
                                           "lyapunov", NULL};
 static const char *const SWEEP_KEYS[] = {"param", "from", "to", "step", "values",
                                          "continuation", "dof", "max_zeta", NULL};
+/* a frequency response's: the excitation frequency and the force's DOF */
+static const char *const FRF_SWEEP_KEYS[] = {"param", "from", "to", "step", "values", "input",
+                                             NULL};
+static const api_range FREQUENCY_RANGE = {0.0, 1e6, 0, 0};
 static const char *const MAP_SWEEP_KEYS[] = {"x", "y", "continuation", "dof", NULL};
 static const char *const AXIS_KEYS[] = {"param", "from", "to", "step", "values", NULL};
 /* a critical speed map's: the support stiffness (log-spaced or listed),
@@ -287,6 +291,13 @@ static const char *resolve_param(const char *name, const rotor_model *m, const j
     memset(p, 0, sizeof *p);
     p->kind = API_PARAM_MODEL;
     p->index = -1;
+    if (analysis == ROTOR_ANALYSIS_FREQUENCY_RESPONSE) {
+        if (strcmp(name, "frequency") != 0)
+            return "must be frequency (the excitation's, rad/s) for frequency_response";
+        p->kind = API_PARAM_FREQUENCY;
+        p->range = FREQUENCY_RANGE;
+        return NULL;
+    }
     if (strcmp(name, "speed") == 0) {
         p->kind = API_PARAM_SPEED;
         p->range = analysis == ROTOR_ANALYSIS_CAMPBELL || analysis == ROTOR_ANALYSIS_UNBALANCE
@@ -404,6 +415,7 @@ rotor_status api_param_apply(void *ctx, double v, rotor_point *p, rotor_error *e
     case API_PARAM_V: p->run.maneuver.v = v; return ROTOR_OK;
     case API_PARAM_MODEL: break;
     case API_PARAM_SUPPORT: return rotor_model_support(&p->model, v, (unsigned)a->index, err);
+    case API_PARAM_FREQUENCY: p->run.excitation = v; return ROTOR_OK;
     }
     rotor_model *m = &p->model;
     switch (a->target) {
@@ -630,6 +642,36 @@ static void parse_sweep_dof(const json_t *sj, api_request *req, int model_ok, ap
         api_errors_add(e, "/sweep/dof", "%s: %s", node, why);
 }
 
+/* sweep.input of a frequency response: "<node>.x" or "<node>.y", the DOF
+ * of the unit force (default the default node's x). */
+static void parse_frf_input(const json_t *sj, api_request *req, int model_ok, api_errors *e)
+{
+    const json_t *ij = json_object_get(sj, "input");
+    if (ij && (!json_is_string(ij) || json_string_length(ij) >= API_NAME_LEN)) {
+        api_errors_add(e, "/sweep/input", "must be <node>.x or <node>.y");
+        return;
+    }
+    if (ij) {
+        snprintf(req->input_name, sizeof req->input_name, "%s", json_string_value(ij));
+    } else {
+        char node0[API_NAME_LEN];
+        default_node(&req->base.model, node0, sizeof node0);
+        snprintf(req->input_name, sizeof req->input_name, "%s.x", node0);
+    }
+    char node[API_NAME_LEN + 2];
+    snprintf(node, sizeof node, "%s", req->input_name);
+    char *dot = strrchr(node, '.');
+    if (!dot || (strcmp(dot, ".x") != 0 && strcmp(dot, ".y") != 0)) {
+        api_errors_add(e, "/sweep/input", "must be <node>.x or <node>.y");
+        return;
+    }
+    req->input_comp = dot[1] == 'y';
+    *dot = '\0';
+    const char *why;
+    if (model_ok && resolve_node(&req->base.model, node, &req->input_ref, &why) != 0)
+        api_errors_add(e, "/sweep/input", "%s: %s", node, why);
+}
+
 /* Checks that model parameter values v[0..n-1] make models core accepts. */
 static void check_model_values(api_request *req, const double *v, int n, api_errors *e)
 {
@@ -778,7 +820,8 @@ static void parse_axis(const json_t *sj, const char *base, rotor_analysis analys
         snprintf(out->param_name, API_NAME_LEN * 2, "%s", pj ? json_string_value(pj) : def_param);
         const char *why = NULL;
         if (model_ok || strcmp(out->param_name, "speed") == 0 ||
-            strcmp(out->param_name, "G") == 0 || strcmp(out->param_name, "maneuver.v") == 0)
+            strcmp(out->param_name, "G") == 0 || strcmp(out->param_name, "maneuver.v") == 0 ||
+            strcmp(out->param_name, "frequency") == 0)
             why = resolve_param(out->param_name, m, model_json, analysis, out->param);
         else
             param_ok = 0;   /* model has errors: cannot judge a model path */
@@ -808,7 +851,8 @@ static void parse_axis(const json_t *sj, const char *base, rotor_analysis analys
             } else {
                 form->range = 1;
                 int from0 = analysis == ROTOR_ANALYSIS_CAMPBELL ||
-                            analysis == ROTOR_ANALYSIS_UNBALANCE;
+                            analysis == ROTOR_ANALYSIS_UNBALANCE ||
+                            analysis == ROTOR_ANALYSIS_FREQUENCY_RESPONSE;
                 form->from = from0 ? 0 : 500;
                 form->to = 3000;
                 form->step = analysis == ROTOR_ANALYSIS_CAMPBELL ? 50 : 10;
@@ -1049,7 +1093,8 @@ static void parse_sweep(const json_t *doc, api_request *req, const json_t *model
     if (!sj && json_object_get(doc, "sweep"))
         return;
     int map = req->analysis == ROTOR_ANALYSIS_REGIME_MAP;
-    api_check_members(sj, "/sweep", map ? MAP_SWEEP_KEYS : SWEEP_KEYS, e);
+    int frf = req->analysis == ROTOR_ANALYSIS_FREQUENCY_RESPONSE;
+    api_check_members(sj, "/sweep", map ? MAP_SWEEP_KEYS : frf ? FRF_SWEEP_KEYS : SWEEP_KEYS, e);
     api_get_bool(sj, "continuation", "/sweep", 0, &req->continuation, e);
     /* which Campbell roots count as modes (docs/api.md) */
     static const api_range ZETA_RANGE = {0.0, 1.0, 1, 0};
@@ -1086,10 +1131,14 @@ static void parse_sweep(const json_t *doc, api_request *req, const json_t *model
         if (req->param_name[0] && strcmp(req->param_name, req->param_y_name) == 0)
             api_errors_add(e, "/sweep/y/param", "must differ from /sweep/x/param");
     } else {
-        const char *def_param = req->analysis == ROTOR_ANALYSIS_WATERFALL ? "G" : "speed";
+        const char *def_param = req->analysis == ROTOR_ANALYSIS_WATERFALL ? "G"
+                                : frf                                     ? "frequency"
+                                                                          : "speed";
         axis_out out = {req->param_name, &req->param, &req->values, &req->n_values, form};
         parse_axis(sj, "/sweep", req->analysis, def_param, m, model_json, model_ok, &out, e);
     }
+    if (frf)
+        parse_frf_input(sj, req, model_ok, e);
 
     parse_sweep_dof(sj, req, model_ok, e);
 }
@@ -1298,8 +1347,12 @@ static json_t *build_normalised(const api_request *req, const api_sweep_form *fo
             } else {
                 put_axis(sw, req->param_name, form, req->values, req->n_values, &bad);
             }
-            put(sw, "continuation", json_boolean(req->continuation), &bad);
-            put(sw, "dof", json_string(req->dof_name), &bad);
+            if (req->analysis == ROTOR_ANALYSIS_FREQUENCY_RESPONSE) {
+                put(sw, "input", json_string(req->input_name), &bad);
+            } else {
+                put(sw, "continuation", json_boolean(req->continuation), &bad);
+                put(sw, "dof", json_string(req->dof_name), &bad);
+            }
             /* the default is left out, so that Campbell requests keep the
              * canonical text (and hash) they had before it existed */
             if (req->max_zeta != ROTOR_CAMPBELL_MAX_ZETA)
@@ -1352,7 +1405,12 @@ json_t *api_request_normalise(const json_t *doc, api_request *req, api_errors *e
     int analysis = 0, attitude = 0;
     int analysis_ok = api_get_enum(doc, "analysis", "", 1, 0, ANALYSES, &analysis, e);
     req->analysis = (rotor_analysis)analysis;
-    api_get_real(doc, "speed", "", 0, 2400.0, SPEED_RANGE, &run->speed, e);
+    /* a frequency response may be at rest (an impact test) */
+    api_get_real(doc, "speed", "", 0, 2400.0,
+                 analysis_ok && req->analysis == ROTOR_ANALYSIS_FREQUENCY_RESPONSE
+                     ? CAMPBELL_SPEED_RANGE
+                     : SPEED_RANGE,
+                 &run->speed, e);
     api_get_enum(doc, "attitude", "", 0, 0, ATTITUDES, &attitude, e);
     run->maneuver.attitude = (rotor_attitude)attitude;
     api_get_real(doc, "G", "", 0, 0.0, G_RANGE, &run->maneuver.G, e);
@@ -1455,9 +1513,12 @@ json_t *api_request_normalise(const json_t *doc, api_request *req, api_errors *e
     if (req->analysis != ROTOR_ANALYSIS_RESPONSE && req->analysis != ROTOR_ANALYSIS_PERIODIC) {
         int x = api_dof_of(&req->base.model, req->dof_ref);
         req->dof = x + req->dof_comp;
-        /* a sweep records the node of its kept DOF; an unbalance response
-         * keeps the phasors of every output node */
-        if (req->analysis != ROTOR_ANALYSIS_UNBALANCE) {
+        if (req->analysis == ROTOR_ANALYSIS_FREQUENCY_RESPONSE)
+            run->input_dof = api_dof_of(&req->base.model, req->input_ref) + req->input_comp;
+        /* a sweep records the node of its kept DOF; an unbalance or a
+         * frequency response keeps the phasors of every output node */
+        if (req->analysis != ROTOR_ANALYSIS_UNBALANCE &&
+            req->analysis != ROTOR_ANALYSIS_FREQUENCY_RESPONSE) {
             run->n_out = 1;
             run->out_dof[0] = x;
         }

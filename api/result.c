@@ -1155,6 +1155,61 @@ static void cs_intersections(builder *b, json_t *arr, const rotor_sweep *sw, int
     }
 }
 
+/* Frequency response (docs/api.md): per output node the receptances of x
+ * and y to the unit force at sweep.input, amplitude [m/N] and phase. */
+static void frequency_section(builder *b, json_t *doc, const api_job *job, json_t *failures)
+{
+    const rotor_sweep *sw = job->sweep;
+    int n = rotor_sweep_count(sw), nn = job->req.n_out;
+    json_t *o = new_object(b);
+    set(b, doc, "frequency_response", o);
+    if (b->bad)
+        return;
+    json_t *fr = new_array(b), *nodes = new_array(b);
+    set(b, o, "param", json_string("frequency"));
+    set(b, o, "frequencies", fr);
+    set(b, o, "speed", num(b, job->req.base.run.speed, "frequency_response.speed"));
+    set(b, o, "input", json_string(job->req.input_name));
+    set(b, o, "nodes", nodes);
+    set(b, o, "failures", json_incref(failures));
+    if (b->bad)
+        return;
+    for (int i = 0; i < n; i++) {
+        append(b, fr, num(b, rotor_sweep_value(sw, i), "frequency_response.frequencies"));
+        const rotor_point_result *r = rotor_sweep_result(sw, i);
+        if (r->status != ROTOR_OK)
+            append(b, failures, failure_entry(b, i, rotor_sweep_value(sw, i), &r->error));
+    }
+    static const char *const keys[4] = {"x_amp", "x_phase", "y_amp", "y_phase"};
+    for (int k = 0; k < nn && !b->bad; k++) {
+        json_t *no = new_object(b);
+        append(b, nodes, no);
+        if (!no)
+            break;
+        set(b, no, "node", json_string(job->req.out_name[k]));
+        put_location(b, no, job, job->req.out_ref[k]);
+        json_t *col[4];
+        for (int c = 0; c < 4; c++) {
+            col[c] = new_array(b);
+            set(b, no, keys[c], col[c]);
+        }
+        for (int i = 0; i < n && !b->bad; i++) {
+            const rotor_point_result *r = rotor_sweep_result(sw, i);
+            double v[4] = {NAN, NAN, NAN, NAN};
+            if (r->status == ROTOR_OK && k < r->n_nodes) {
+                const double *ph = r->phasors + 4 * (size_t)k;
+                double complex X = ph[0] + I * ph[1], Y = ph[2] + I * ph[3];
+                v[0] = cabs(X);
+                v[1] = v[0] > 0 ? carg(X) + 0.0 : 0;   /* + 0.0: never -0 */
+                v[2] = cabs(Y);
+                v[3] = v[2] > 0 ? carg(Y) + 0.0 : 0;
+            }
+            for (int c = 0; c < 4; c++)
+                append(b, col[c], num_or_null(b, v[c], "frequency_response.nodes"));
+        }
+    }
+}
+
 static void critical_map_section(builder *b, json_t *doc, const api_job *job, json_t *failures)
 {
     const rotor_sweep *sw = job->sweep;
@@ -1549,6 +1604,7 @@ api_status api_result_build(api_job *job, double wall_s, char **result, char **p
     case ROTOR_ANALYSIS_CONTINUATION: continuation_section(&b, doc, job); break;
     case ROTOR_ANALYSIS_UNBALANCE: unbalance_section(&b, doc, job, failures); break;
     case ROTOR_ANALYSIS_CRITICAL_MAP: critical_map_section(&b, doc, job, failures); break;
+    case ROTOR_ANALYSIS_FREQUENCY_RESPONSE: frequency_section(&b, doc, job, failures); break;
     }
     if (job->sweep)
         sweep_stats(&b, doc, job->sweep);

@@ -146,9 +146,11 @@ typedef enum rotor_analysis {
     ROTOR_ANALYSIS_CONTINUATION,   /* a branch of them (core/continuation.c) */
     ROTOR_ANALYSIS_UNBALANCE,      /* the linear unbalance response over speed
                                       (rotor_unbalance_point) */
-    ROTOR_ANALYSIS_CRITICAL_MAP    /* critical speeds over a support stiffness:
+    ROTOR_ANALYSIS_CRITICAL_MAP,   /* critical speeds over a support stiffness:
                                       each point a Campbell diagram over
                                       cfg.speeds, its forward 1x crossings */
+    ROTOR_ANALYSIS_FREQUENCY_RESPONSE   /* receptances at the run speed over the
+                                           excitation frequency (frequency_point) */
 } rotor_analysis;
 
 /* One point of a sweep: the whole case it runs. */

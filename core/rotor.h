@@ -394,6 +394,10 @@ typedef struct rotor_run {
      * (bifurcations, regime maps): ROTOR_TRANSIENT_AUTO may then end the
      * record of a periodic response early */
     int section_only;
+    /* a frequency response point (ROTOR_ANALYSIS_FREQUENCY_RESPONSE): a unit
+     * harmonic force at DOF input_dof, at excitation frequency [rad/s] */
+    double excitation;
+    int input_dof;
 } rotor_run;
 
 /* A run at speed with the defaults: no maneuver, unbalance on, solver

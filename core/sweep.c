@@ -71,10 +71,12 @@ static rotor_status sweep_make(const rotor_sweep_config *cfg, const rotor_point 
         return rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_create", "a sweep needs values");
     if (cfg->analysis != ROTOR_ANALYSIS_BIFURCATION && cfg->analysis != ROTOR_ANALYSIS_WATERFALL &&
         cfg->analysis != ROTOR_ANALYSIS_CAMPBELL && cfg->analysis != ROTOR_ANALYSIS_REGIME_MAP &&
-        cfg->analysis != ROTOR_ANALYSIS_UNBALANCE && cfg->analysis != ROTOR_ANALYSIS_CRITICAL_MAP)
+        cfg->analysis != ROTOR_ANALYSIS_UNBALANCE && cfg->analysis != ROTOR_ANALYSIS_CRITICAL_MAP &&
+        cfg->analysis != ROTOR_ANALYSIS_FREQUENCY_RESPONSE)
         return rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_create",
                           "only bifurcation, waterfall, campbell, regime_map, unbalance "
-                          "response and critical speed map are sweeps of tasks");
+                          "response, critical speed map and frequency response are sweeps "
+                          "of tasks");
     if (cfg->analysis == ROTOR_ANALYSIS_CRITICAL_MAP && (cfg->n_speeds < 2 || !cfg->speeds))
         return rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_create",
                           "a critical speed map needs two speeds or more");
@@ -129,7 +131,8 @@ static rotor_status sweep_make(const rotor_sweep_config *cfg, const rotor_point 
         goto fail;
     int dof = cfg->dof;
     if (cfg->analysis != ROTOR_ANALYSIS_CAMPBELL && cfg->analysis != ROTOR_ANALYSIS_UNBALANCE &&
-        cfg->analysis != ROTOR_ANALYSIS_CRITICAL_MAP && (dof < 0 || dof >= sw->base_sys->n ||
+        cfg->analysis != ROTOR_ANALYSIS_CRITICAL_MAP &&
+        cfg->analysis != ROTOR_ANALYSIS_FREQUENCY_RESPONSE && (dof < 0 || dof >= sw->base_sys->n ||
          !rotor_layout_translational(&sw->base_sys->layout, dof))) {
         st = rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_create",
                         "the kept DOF must be a translational DOF");
@@ -463,6 +466,8 @@ static rotor_status run_cell(rotor_sweep *sw, int i, const volatile int *cancel,
                                           &r->n_modes, &perr);
         } else if (sw->cfg.analysis == ROTOR_ANALYSIS_UNBALANCE) {
             st = unbalance_point(sys, &p.run, r, &perr);
+        } else if (sw->cfg.analysis == ROTOR_ANALYSIS_FREQUENCY_RESPONSE) {
+            st = frequency_point(sys, &p.run, r, &perr);
 
         } else {
             st = run_time_point(sw, i, sys, &p, r, cancel, &perr);

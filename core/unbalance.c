@@ -146,6 +146,45 @@ done:
     return st;
 }
 
+rotor_status frequency_point(const rotor_system *sys, const rotor_run *run,
+                             rotor_point_result *r, rotor_error *err)
+{
+    int n = sys->n, nn = run->n_out, in = run->input_dof;
+    double w = run->excitation;
+    if (in < 0 || in >= n)
+        return rotor_fail(err, ROTOR_EINVAL, "frequency_point", "no input DOF %d", in);
+    r->n_lines = 1;
+    r->n_nodes = nn;
+    r->line_ratio[0] = 1;
+    r->phasors = malloc(sizeof(double) * 4 * (size_t)(nn > 0 ? nn : 1));
+    unbalance_work wk = {0};
+    rotor_status st = r->phasors ? work_make(sys, &run->maneuver, run->speed, &wk, err)
+                                 : rotor_fail(err, ROTOR_ENOMEM, "frequency_point",
+                                              "out of memory");
+    if (st != ROTOR_OK)
+        return st;
+    /* (K - w^2 M + i w D) H = e_in, K and D linearised at the run speed */
+    for (int i = 0; i < n * n; i++)
+        wk.A[i] = (wk.K[i] - w * w * sys->M[i]) + I * (w * wk.D[i]);
+    for (int i = 0; i < n; i++)
+        wk.F[i] = i == in;
+    if (LAPACKE_zgesv(LAPACK_ROW_MAJOR, n, 1, wk.A, n, wk.ipiv, wk.F, 1) != 0) {
+        st = rotor_fail(err, ROTOR_ESINGULAR, "frequency_point",
+                        "dynamic stiffness singular at %g rad/s", w);
+    } else {
+        for (int k = 0; k < nn; k++) {
+            int o = run->out_dof[k];
+            double *ph = r->phasors + 4 * (size_t)k;
+            ph[0] = creal(wk.F[o]);
+            ph[1] = cimag(wk.F[o]);
+            ph[2] = creal(wk.F[o + 1]);
+            ph[3] = cimag(wk.F[o + 1]);
+        }
+    }
+    work_free(&wk);
+    return st;
+}
+
 rotor_status unbalance_phasor(const rotor_system *sys, const rotor_run *run, double ratio,
                               int node, double ph[4], rotor_error *err)
 {

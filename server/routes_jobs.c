@@ -615,7 +615,8 @@ enum MHD_Result srv_route_jobs_list(srv_req *r)
     if (f.analysis != NULL && !api_analysis_known(f.analysis))
         return srv_reply_problem(r, 400, "analysis must be response, bifurcation, waterfall, "
                                          "campbell, regime_map, periodic, continuation, "
-                                         "unbalance_response or critical_speed_map");
+                                         "unbalance_response, critical_speed_map or "
+                                         "frequency_response");
     f.tag = srv_query(r, "tag");
     f.name = srv_query(r, "name");
     f.id_prefix = srv_query(r, "id_prefix");

@@ -260,8 +260,8 @@ def parser():
     s.add_argument("--limit", type=int)
     s.add_argument("--after", help="the 'next' cursor of the previous page")
     s.add_argument("--analysis", help="response, bifurcation, waterfall, campbell, regime_map, "
-                                      "periodic, continuation, unbalance_response or "
-                                      "critical_speed_map")
+                                      "periodic, continuation, unbalance_response, "
+                                      "critical_speed_map or frequency_response")
     s.add_argument("--tag", help="jobs whose request has this tag")
     s.add_argument("--name", help="jobs whose request has this name")
     s.set_defaults(fn=cmd_list)
@@ -297,8 +297,8 @@ def parser():
     s.add_argument("-o", "--output", default=".", help="directory (default: here)")
     s.add_argument("--kind", help="comma list of orbit,spectrum,bifurcation,waterfall,campbell,"
                                   "mode_shapes,"
-                                  "regime_map,unbalance_response,critical_speed_map,continuation,"
-                                  "periodic,stability")
+                                  "regime_map,unbalance_response,critical_speed_map,"
+                                  "frequency_response,continuation,periodic,stability")
     s.add_argument("--format", default="png", help="comma list of png,pdf,svg (default png)")
     s.add_argument("--dpi", type=int, default=150, help="PNG resolution (default %(default)s)")
     s.add_argument("--log", action="store_true",
