@@ -144,11 +144,14 @@ const SWEEP_DEFAULTS = {
   regime_map: { param: 'speed', from: 500, to: 3000, step: 250 },
   continuation: { param: 'speed', from: 500, to: 3000, step: 50 },
   unbalance_response: { param: 'speed', from: 0, to: 3000, step: 50 },
+  frequency_response: { param: 'frequency', from: 0, to: 3000, step: 10 },
 };
 // analyses with no sweep, and those whose points are periodic orbits
 const UNSWEPT = ['response', 'periodic'];
 // the linear analyses over speed: no run speed, no rub, no solver, no DOF
 const LINEAR = ['campbell', 'unbalance_response', 'critical_speed_map'];
+// linear at the run speed: no rub, no solver (the speed is sent)
+const LINEAR_AT_SPEED = ['frequency_response'];
 let presetModel = null;       // the selected preset's model (GET /v1/presets/{name})
 
 function field(name) { return form.elements.namedItem(name); }
@@ -164,8 +167,9 @@ function updateFormFor(analysis) {
   }
   const sweep = SWEEP_DEFAULTS[analysis];
   if (sweep) {
-    field('sweep.param').value = sweep.param;
-    field('sweep.param').disabled = LINEAR.includes(analysis);
+    // a frequency response sweeps the excitation frequency, no other
+    field('sweep.param').value = sweep.param === 'frequency' ? 'speed' : sweep.param;
+    field('sweep.param').disabled = LINEAR.includes(analysis) || sweep.param === 'frequency';
     for (const k of ['from', 'to', 'step']) field('sweep.' + k).value = sweep[k];
   }
   disableSwept();
@@ -182,7 +186,8 @@ function sweptParam(prefix) {
 /* The swept parameter's own field is not used: grey it out. */
 function disableSwept() {
   const analysis = field('analysis').value;
-  const swept = UNSWEPT.includes(analysis) ? [] : analysis === 'critical_speed_map' ? ['k'] : [sweptParam('sweep')];
+  const swept = UNSWEPT.includes(analysis) ? [] : analysis === 'critical_speed_map' ? ['k']
+    : analysis === 'frequency_response' ? ['frequency'] : [sweptParam('sweep')];
   if (analysis === 'regime_map') swept.push(sweptParam('sweep.y'));
   field('speed').disabled = swept.includes('speed');
   field('G').disabled = swept.includes('G');
@@ -234,6 +239,9 @@ async function selectPreset(name) {
   const dof = field('sweep.dof');
   dof.replaceChildren(...nodes.flatMap(n => [new Option(n + '.y', n + '.y'), new Option(n + '.x', n + '.x')]));
   dof.value = first + '.y';
+  const input = field('sweep.input');   // a frequency response's force
+  input.replaceChildren(...nodes.flatMap(n => [new Option(n + '.x', n + '.x'), new Option(n + '.y', n + '.y')]));
+  input.value = first + '.x';
   form.dataset.defaultNode = first;
   const drawing = document.getElementById('model-drawing');
   drawing.replaceChildren(modelDrawing(presetModel, rubFlags()));
@@ -254,13 +262,14 @@ function requestFromForm() {
   const preset = document.getElementById('preset').value;
   if (preset && preset !== 'paper') req.preset = preset;
   const sweeping = !UNSWEPT.includes(analysis);
-  const param = analysis === 'critical_speed_map' ? 'k' : sweeping ? sweptParam('sweep') : null;
+  const param = analysis === 'critical_speed_map' ? 'k' : analysis === 'frequency_response' ? 'frequency'
+    : sweeping ? sweptParam('sweep') : null;
   const yparam = analysis === 'regime_map' ? sweptParam('sweep.y') : null;
   if (!LINEAR.includes(analysis) && param !== 'speed' && yparam !== 'speed') req.speed = num('speed');
   req.attitude = field('attitude').value;
   if (param !== 'G' && yparam !== 'G') req.G = num('G');
   const def = form.dataset.defaultNode;
-  if (!LINEAR.includes(analysis)) {
+  if (!LINEAR.includes(analysis) && !LINEAR_AT_SPEED.includes(analysis)) {
     req.rub = rubFlags();
     const solver = {};
     for (const k of ['transient_revs', 'record_revs', 'steps_per_rev']) {
@@ -275,7 +284,7 @@ function requestFromForm() {
   }
   const lyapunov = num('output.lyapunov');
   if (lyapunov && ['response', 'bifurcation', 'regime_map'].includes(analysis)) req.output = { lyapunov };
-  if (analysis === 'response' || analysis === 'unbalance_response') {
+  if (['response', 'unbalance_response', 'frequency_response'].includes(analysis)) {
     const nodes = [...field('output.nodes').selectedOptions].map(o => o.value);
     if (nodes.length && !(nodes.length === 1 && nodes[0] === def)) req.output = Object.assign(req.output || {}, { nodes });
   }
@@ -293,7 +302,10 @@ function requestFromForm() {
   } else if (sweeping) {
     req.sweep = { param, from: num('sweep.from'), to: num('sweep.to'), step: num('sweep.step') };
     const dof = field('sweep.dof').value;
-    if (!LINEAR.includes(analysis) && dof && dof !== def + '.y') req.sweep.dof = dof;
+    if (analysis === 'frequency_response') {
+      const input = field('sweep.input').value;
+      if (input && input !== def + '.x') req.sweep.input = input;
+    } else if (!LINEAR.includes(analysis) && dof && dof !== def + '.y') req.sweep.dof = dof;
     if (analysis === 'campbell') {
       const z = num('sweep.max_zeta');
       if (z !== undefined) req.sweep.max_zeta = z;
@@ -995,14 +1007,14 @@ const REGIME_COLOURS = {
 };
 const OTHER_REGIME = '#bcbd22';   // a label this dashboard does not know yet
 const PARAM_LABELS = { speed: 'speed Ω (rad/s)', G: 'maneuver load G', 'maneuver.v': 'flight speed v (m/s)',
-  k: 'support stiffness k (N/m)' };
-const PARAM_UNITS = { speed: 'rad/s', 'maneuver.v': 'm/s', k: 'N/m' };
+  k: 'support stiffness k (N/m)', frequency: 'frequency ω (rad/s)' };
+const PARAM_UNITS = { speed: 'rad/s', 'maneuver.v': 'm/s', k: 'N/m', frequency: 'rad/s' };
 const paramLabel = p => PARAM_LABELS[p] || p;
 const um = a => a.map(v => (v === null ? NaN : v * UM));
 const opt = { log: false, lines: false };   // plot options from the result panel
 
 const sweepOf = r => r.bifurcation || r.waterfall || r.campbell || r.regime_map || r.unbalance_response ||
-  r.critical_speed_map || null;
+  r.critical_speed_map || r.frequency_response || null;
 const paramOf = r => { const s = sweepOf(r); return s ? s.param || (r.request.sweep || {}).param || 'speed' : null; };
 REGIME_COLOURS['quasi-periodic-forced'] = '#9467bd';
 REGIME_COLOURS.failed = '#000000';
@@ -1116,8 +1128,9 @@ function conditions(r) {
   }
   const param = paramOf(r);
   if (param) {
-    const s = sweepOf(r), v = s.values || s.stiffness || s.speeds || [];
-    const name = { speed: 'speed Ω', G: 'G', k: 'support stiffness k' }[param] || param, unit = PARAM_UNITS[param];
+    const s = sweepOf(r), v = s.values || s.stiffness || s.frequencies || s.speeds || [];
+    const name = { speed: 'speed Ω', G: 'G', k: 'support stiffness k', frequency: 'frequency ω' }[param] || param;
+    const unit = PARAM_UNITS[param];
     parts.push(v.length ? `${name} swept ${fmt(v[0])}…${fmt(v[v.length - 1])}${unit ? ' ' + unit : ''} (${v.length} points)` : `${name} swept`);
   }
   if (!LINEAR.includes(q.analysis) && param !== 'speed' && q.speed !== undefined) parts.push(`Ω = ${fmt(q.speed)} rad/s`);
@@ -1335,6 +1348,39 @@ function unbalanceCharts(r) {
   return [amp, ph];
 }
 
+/* The frequency response: the receptance of x (solid) and y (dashed) of
+ * each output node (m/N, log) against the excitation frequency, and their
+ * phases (degrees, continuous) under it. */
+function frequencyCharts(r) {
+  const fr = r.frequency_response, ws = fr.frequencies;
+  const amp = [], phase = [];
+  (fr.nodes || []).forEach((e, ni) => {
+    const name = Model.label(e, r.request.model);
+    for (const [comp, dash] of [['x', 'none'], ['y', '5 3']]) {
+      const common = { label: `${name} ${comp}/F`, x: ws, colour: PALETTE[ni % PALETTE.length], dash, group: `${e.node}-${comp}` };
+      amp.push(Object.assign({ y: e[comp + '_amp'].map(v => (v === null ? NaN : v)) }, common));
+      let prev = null, shift = 0;
+      phase.push(Object.assign({ y: e[comp + '_phase'].map((p, i) => {
+        if (p === null || !e[comp + '_amp'][i]) return NaN;
+        const d = p * 180 / Math.PI;
+        if (prev !== null) shift -= 360 * Math.round((d + shift - prev) / 360);
+        prev = d + shift;
+        return prev;
+      }) }, common));
+    }
+  });
+  const xrange = ws.length > 1 ? [Math.min(...ws), Math.max(...ws)] : undefined;
+  return [chart('frequency_response', {
+    title: 'Frequency response: ' + conditions(r), xlabel: 'excitation frequency ω (rad/s)',
+    ylabel: `receptance to a force at ${fr.input} (m/N)`, series: amp, logY: true, xrange,
+    failed: (fr.failures || []).map(f => ({ value: f.value, text: failureText(f, 'frequency') })),
+    failedLabel: `failed (${(fr.failures || []).length} of ${ws.length})`,
+  }), chart('frequency-phase', {
+    title: 'Phase (x = amp cos(ωt + phase) for F = cos ωt)', xlabel: 'excitation frequency ω (rad/s)', ylabel: 'phase (°)',
+    series: phase, xrange, height: 260,
+  })];
+}
+
 /* The undamped critical speed map: each mode's critical speed against the
  * support stiffness (log-log), the swept bearings' own stiffness against
  * speed (grey; kxx solid, kyy dashed) and where the modes meet them
@@ -1396,7 +1442,7 @@ function summary(r) {
   // each bearing's largest load over the record (the force on the shaft)
   for (const [b, v] of Object.entries(r.bearings || {})) parts.push(`${b} load max ${fmt(v.max)} N`);
   const s = sweepOf(r);
-  if (s && (s.failures || []).length) parts.push(`${s.failures.length} of ${(s.values || s.stiffness || s.speeds || s.regime.flat()).length} points failed`);
+  if (s && (s.failures || []).length) parts.push(`${s.failures.length} of ${(s.values || s.stiffness || s.frequencies || s.speeds || s.regime.flat()).length} points failed`);
   if (r.regime_map) parts.push(Object.entries(r.regime_map.counts).map(([k, v]) => `${v} ${k}`).join(', '));
   if (r.campbell) {
     // with each critical speed's log decrement (its mode's damping there)
@@ -1470,6 +1516,7 @@ function renderRuns() {
     if (r.campbell) campbellCharts(r).forEach((svg, i) => figures.push(figure(svg, stem + ['-campbell.png', '-zeta.png', '-shapes.png'][i])));
     if (r.unbalance_response) unbalanceCharts(r).forEach((svg, i) => figures.push(figure(svg, stem + (i ? '-phase.png' : '-bode.png'))));
     if (r.critical_speed_map) figures.push(figure(criticalMapChart(r), stem + '-critical_speed_map.png'));
+    if (r.frequency_response) frequencyCharts(r).forEach((svg, i) => figures.push(figure(svg, stem + (i ? '-frf-phase.png' : '-frf.png'))));
     // stability.js: continuation, Floquet multipliers, Lyapunov exponents
     for (const [member, draw] of ((window.RotordStability && window.RotordStability.plots) || [])) {
       const svg = r[member] && draw(r);
@@ -1544,10 +1591,11 @@ function csvTables(r) {
     lyapunov: r.lyapunov || (r.bifurcation && r.bifurcation.lyapunov),
     unbalance_response: r.unbalance_response, unbalance_peaks: r.unbalance_response,
     critical_speed_map: r.critical_speed_map, support_intersections: r.critical_speed_map,
+    frequency_response: r.frequency_response,
   };
   const names = Object.keys(has).filter(t => has[t]);
   const main = ['bifurcation', 'waterfall', 'campbell', 'regime_map', 'continuation', 'unbalance_response',
-    'critical_speed_map'].find(t => r[t]) ||
+    'critical_speed_map', 'frequency_response'].find(t => r[t]) ||
     (r.periodic ? 'multipliers' : 'orbit');
   return names.includes(main) ? [main].concat(names.filter(t => t !== main)) : names;
 }

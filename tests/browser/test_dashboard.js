@@ -296,6 +296,39 @@ async function main() {
     check('its CSV tables: critical_speed_map, failures, support_intersections',
       csmCsv === 'critical_speed_map failures support_intersections', csmCsv);
 
+    // The frequency response: the run speed, the frequencies, the force's DOF and the output nodes.
+    await page.selectOption('select[name=analysis]', 'frequency_response');
+    const frfForm = {
+      speed: await visible('input[name=speed]'), from: await visible('input[name="sweep.from"]'),
+      input: await visible('select[name="sweep.input"]'), nodes: await visible('select[name="output.nodes"]'),
+      param: await visible('select[name="sweep.param"]'), rub: await visible('fieldset.rub'),
+      solver: await visible('input[name="solver.transient_revs"]'),
+    };
+    check('frequency response: run speed, frequency range, force DOF and output nodes; no parameter choice, rub or solver',
+      frfForm.speed && frfForm.from && frfForm.input && frfForm.nodes && !frfForm.param && !frfForm.rub && !frfForm.solver,
+      JSON.stringify(frfForm));
+    await page.fill('input[name=speed]', '1000');
+    await page.fill('input[name="sweep.to"]', '2000');
+    await page.fill('input[name="sweep.step"]', '100');
+    await page.selectOption('select[name="sweep.input"]', 'disk2.y');
+    await page.selectOption('select[name="output.nodes"]', ['disk1', 'disk2']);
+    const frfReq = JSON.parse(await page.textContent('#request-json'));
+    check('the form builds the frequency_response request', JSON.stringify(frfReq) === JSON.stringify({
+      analysis: 'frequency_response', speed: 1000, attitude: 'none', G: 5, output: { nodes: ['disk1', 'disk2'] },
+      sweep: { param: 'frequency', from: 0, to: 2000, step: 100, input: 'disk2.y' } }), JSON.stringify(frfReq));
+    await page.click('#submit');
+    const frf = await page.waitForSelector('#plots svg[data-kind=frequency_response]', { timeout: 30000 });
+    const frfInfo = await frf.evaluate(s => ({ series: s.dataset.series, points: s.dataset.points,
+      groups: [...s.querySelectorAll('[data-group]')].map(g => g.dataset.group),
+      labels: [...s.querySelectorAll('text')].map(t => t.textContent) }));
+    check('the receptances are drawn: x and y of each node against the frequency (log axis), with their phase',
+      frfInfo.series === '4' && frfInfo.points === String(4 * 21) && frfInfo.groups.includes('disk2-y') &&
+      frfInfo.labels.includes('receptance to a force at disk2.y (m/N)') &&
+      frfInfo.labels.some(l => l.startsWith('Frequency response: frequency ω swept 0…2000 rad/s (21 points) · Ω = 1000 rad/s')) &&
+      await page.$eval('#plots svg[data-kind=frequency-phase]', s => s.dataset.series === '4'), JSON.stringify(frfInfo).slice(0, 500));
+    const frfCsv = await page.$$eval('#csv-table option', os => os.map(o => o.value).join(' '));
+    check('its CSV tables: frequency_response, failures', frfCsv === 'frequency_response failures', frfCsv);
+
     // Cancel a long sweep from the job list.
     await page.selectOption('select[name=analysis]', 'bifurcation');
     await page.fill('input[name="sweep.step"]', '2');

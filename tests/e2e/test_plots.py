@@ -76,6 +76,9 @@ EXPONENTS = dict(RESPONSE, output={"lyapunov": 2})
 BIF_EXPONENTS = {"analysis": "bifurcation", "output": {"lyapunov": 2}, "solver": FAST,
                  "sweep": {"param": "speed", "from": 1000, "to": 1200, "step": 100}}
 CRITICAL_MAP = {"analysis": "critical_speed_map", "sweep": {"points": 11}}
+FREQUENCY = {"analysis": "frequency_response", "speed": 1000,
+             "sweep": {"from": 0, "to": 2000, "step": 50, "input": "disk1.x"},
+             "output": {"nodes": ["disk1", "disk2"]}}
 RESULTS = {}
 
 
@@ -143,6 +146,7 @@ def test_to_dataframe_equals_the_daemons_csv():
                          ("CONTINUATION", [None, "bifurcation_points", "multipliers"]),
                          ("EXPONENTS", ["lyapunov"]), ("BIF_EXPONENTS", ["lyapunov"]),
                          ("CRITICAL_MAP", [None, "support_intersections", "failures"]),
+                         ("FREQUENCY", [None, "failures"]),
                          ("UNBALANCE", [None, "unbalance_response", "unbalance_peaks",
                                         "failures"])):
         r = result(name)
@@ -474,6 +478,29 @@ def test_critical_speed_map_plot():
           ["m-critical_speed_map.pdf", "m-critical_speed_map.png"], paths)
 
 
+def test_frequency_response_plot():
+    """The receptances: x solid, y dashed per node (m/N, log) against the
+    excitation frequency, their phases below; plot_result draws it."""
+    r = result("FREQUENCY")
+    fr = r["frequency_response"]
+    fig = plot.frequency_response(r)
+    ax = fig.axes[0]
+    check(ax.get_yscale() == "log" and ax.get_ylabel() == "receptance to a force at disk1.x (m/N)",
+          ax.get_ylabel())
+    for e in fr["nodes"]:
+        for comp in ("x", "y"):
+            (amp,) = by_gid(fig, "frf-%s-%s" % (e["node"], comp))
+            (ph,) = by_gid(fig, "frf-%s-%s-phase" % (e["node"], comp))
+            check(np.allclose(amp.get_xdata(), fr["frequencies"]) and
+                  np.allclose(amp.get_ydata(), e[comp + "_amp"]), (e["node"], comp))
+            check(len(ph.get_ydata()) == len(fr["frequencies"]), comp)
+    check(legend_outside(fig, ax), "frequency response legend inside")
+    check("Ω = 1000 rad/s" in ax.get_title() and "frequency ω swept 0…2000 rad/s" in ax.get_title(),
+          ax.get_title())
+    paths = plot.plot_result(r, os.path.join(D.tmp.name, "frf"), stem="f", formats=("png",))
+    check([os.path.basename(p) for p in paths] == ["f-frequency_response.png"], paths)
+
+
 def test_unbalance_bode_plot_png_and_pdf():
     """The Bode plot: semi-major axis (µm, log) and the phase of x (degrees)
     against speed, one curve per node; the CLI writes it as PNG and PDF; a
@@ -704,7 +731,7 @@ if __name__ == "__main__":
                               test_regime_map_heat_map_png_and_pdf,
                               test_failed_points_marked_counted_and_explained,
                               test_campbell_damping_ratio_and_lines, test_mode_shapes_plot,
-                              test_critical_speed_map_plot,
+                              test_critical_speed_map_plot, test_frequency_response_plot,
                               test_unbalance_bode_plot_png_and_pdf, test_several_shafts_documents,
                               test_draw_command_and_drawing, test_pip_install_in_a_venv,
                               test_notebook_executes], D))

@@ -22,6 +22,9 @@ a matplotlib Figure; nothing is written unless you save it::
   unbalance_response  the Bode plot of the linear unbalance response: the
                orbit's semi-major axis (log) and the phase of x (degrees)
                against speed, one curve per node and excitation line
+  frequency_response  the receptances (m/N, log) and their phase against
+               the excitation frequency, x and y of each node, to the unit
+               force at the sweep's input
   critical_speed_map  the undamped critical speeds against the support
                stiffness (log-log), the swept bearings' own stiffness over
                speed, and where the modes meet them
@@ -57,6 +60,7 @@ REGIME_COLOURS = {"period-1": "#1f77b4", "period-n": "#2ca02c", "quasi-periodic"
 OTHER_REGIME = "#bcbd22"   # a label this client does not know yet
 FAILED_COLOUR = "#d62728"
 LINEAR_ANALYSES = ("campbell", "unbalance_response", "critical_speed_map")   # no run speed, no rub
+LINEAR_AT_SPEED = ("frequency_response",)   # linear, at the run speed: no rub
 LINE_STYLES = ("-", "--", "-.", ":")   # unbalance response: one per excitation line
 FORMATS = ("png", "pdf", "svg")
 SIGNIFICANT = 0.01   # a peak of at least 1 % of the largest amplitude counts
@@ -137,10 +141,11 @@ def swept_text(result):
     if sec is None:
         return ""
     param = r.param
-    values = sec.get("values") or sec.get("stiffness") or sec.get("speeds") or []
+    values = (sec.get("values") or sec.get("stiffness") or sec.get("frequencies") or
+              sec.get("speeds") or [])
     unit = param_unit(param)
     name = {"speed": "speed Ω", "G": "G", "maneuver.v": "flight speed v",
-            "k": "support stiffness k"}.get(param, param)
+            "k": "support stiffness k", "frequency": "frequency ω"}.get(param, param)
     if not values:
         return "%s swept" % name
     lo, hi = values[0], values[-1]
@@ -166,7 +171,8 @@ def title(result):
     elif param != "G" and not linear:
         parts.append("no maneuver")
     rub = [d for d, on in sorted((req.get("rub") or {}).items()) if on]
-    if rub:
+    linear = linear or req.get("analysis") in LINEAR_AT_SPEED
+    if rub and not linear:
         parts.append("rub " + ", ".join(rub))
     elif not linear and "rub" in req:
         parts.append("no rub")
@@ -643,6 +649,51 @@ def mode_shapes(result, forward_only=True, max_shapes=6, figsize=(9, 5)):
     return _finish(fig)
 
 
+def frequency_response(result, nodes=None, unwrap=True, figsize=(9, 6.5)):
+    """The frequency response: the receptance of x (solid) and y (dashed)
+    of each output node (m/N, log scale) to the unit force at the sweep's
+    input against the excitation frequency, and below it their phase
+    (degrees, made continuous unless unwrap=False); failed frequencies
+    marked."""
+    r = Result(result)
+    fr = r["frequency_response"]
+    ws = list(fr["frequencies"])
+    fig = _new_figure(figsize)
+    _reserve_reason_space(fig, r)
+    ax, axp = fig.subplots(2, 1, sharex=True, height_ratios=(2.2, 1))
+    drawn = 0
+    for ni, e in enumerate(e for e in fr.get("nodes") or [] if not nodes or e["node"] in nodes):
+        name = model_mod.entry_label(e, r.model)
+        for comp, style in (("x", "-"), ("y", "--")):
+            amp = [math.nan if v is None or v <= 0 else v for v in e[comp + "_amp"]]
+            gid = "frf-%s-%s" % (e["node"], comp)
+            ax.plot(ws, amp, style, color="C%d" % (ni % 10), lw=1.1,
+                    label="%s %s / F" % (name, comp), gid=gid)
+            phase = [None if p is None or not a else p
+                     for p, a in zip(e[comp + "_phase"], e[comp + "_amp"])]
+            ph = unwrap_degrees(phase) if unwrap else \
+                [math.nan if p is None else math.degrees(p) for p in phase]
+            axp.plot(ws, ph, style, color="C%d" % (ni % 10), lw=1.1, gid=gid + "-phase")
+            drawn += 1
+    if not drawn:
+        raise ValueError("the result has no frequency response%s"
+                         % (" of %s" % ", ".join(nodes) if nodes else ""))
+    ax.set_yscale("log")
+    if r.failures:
+        _mark_failures(fig, ax, r, values_of=ws)
+    if ws:
+        ax.set_xlim(min(ws), max(ws))
+    ax.set_ylabel("receptance to a force at %s (m/N)" % fr.get("input"))
+    ax.grid(alpha=0.3, which="both")
+    _legend_outside(ax)
+    ax.set_title("Frequency response: " + title(r), fontsize="medium")
+    axp.set_ylabel("phase (°)")
+    axp.set_xlabel("excitation frequency ω (rad/s)")
+    axp.grid(alpha=0.3)
+    axp.set_gid("phase-axes")
+    return _finish(fig)
+
+
 def critical_speed_map(result, figsize=(9, 6)):
     """The undamped critical speed map: each mode's critical speed against
     the support stiffness k (log-log, one curve per mode: the j-th lowest
@@ -699,7 +750,7 @@ def model(doc, figsize=None):
 PLOTS = {"orbit": orbit, "spectrum": spectrum, "bifurcation": bifurcation,
          "waterfall": waterfall, "campbell": campbell, "mode_shapes": mode_shapes,
          "regime_map": regime_map, "unbalance_response": unbalance_response,
-         "critical_speed_map": critical_speed_map}
+         "critical_speed_map": critical_speed_map, "frequency_response": frequency_response}
 # continuation, periodic, stability: plot_stability.py (docs/stability.md)
 from . import plot_stability  # noqa: E402
 PLOTS.update(plot_stability.PLOTS)
@@ -716,7 +767,7 @@ def plot_result(result, out_dir, stem="result", kinds=None, formats=("png",), dp
     if not available:
         raise ValueError("nothing to plot: not a result document with orbit, spectrum, "
                          "bifurcation, waterfall, campbell, regime_map, unbalance_response, "
-                         "critical_speed_map, "
+                         "critical_speed_map, frequency_response, "
                          "continuation or periodic")
     wanted = available if not kinds else [k for k in kinds if k in available]
     missing = sorted(set(kinds or []) - set(available))

@@ -40,18 +40,19 @@ PARAM_UNITS = {"speed": "rad/s", "maneuver.v": "m/s", "v": "m/s", "m": "kg", "Id
                "c": "N s/m", "kxx": "N/m", "kyy": "N/m", "kxy": "N/m", "kyx": "N/m",
                "cxx": "N s/m", "cyy": "N s/m", "cxy": "N s/m", "cyx": "N s/m", "L": "m",
                "R": "m", "r": "m", "E": "Pa", "rho": "kg/m^3", "g": "m/s^2", "x": "m",
-               "y": "m", "z0": "m", "alpha": "1/s", "beta": "s", "kx": "N/m", "ky": "N/m",
+               "y": "m", "z0": "m", "frequency": "rad/s", "alpha": "1/s", "beta": "s",
+               "kx": "N/m", "ky": "N/m",
                "cx": "N s/m", "cy": "N s/m", "z": "m", "p_cav": "Pa"}
 TABLES = ("orbit", "spectrum", "peaks", "poincare", "rub", "bearings", "bifurcation", "waterfall",
           "campbell", "regime_map", "sfd", "failures", "continuation", "bifurcation_points",
           "multipliers", "lyapunov", "unbalance_response", "unbalance_peaks",
           "campbell_shapes", "campbell_crossings", "critical_speed_map",
-          "support_intersections")
+          "support_intersections", "frequency_response")
 SWEEPS = ("bifurcation", "waterfall", "campbell", "regime_map", "unbalance_response",
-          "critical_speed_map")
+          "critical_speed_map", "frequency_response")
 # the sections whose failures are failed sweep points (r.sweep)
 SWEEP_SECTIONS = ("bifurcation", "waterfall", "campbell", "unbalance_response",
-                  "critical_speed_map")
+                  "critical_speed_map", "frequency_response")
 
 
 def param_unit(param):
@@ -420,6 +421,17 @@ class Result(dict):
                              (fl.get("problem") or {}).get("detail") if fl else None))
         return ["index", "k [N/m]", "mode", "speed [rad/s]", "whirl_index", "refined",
                 "problem"], rows
+
+    def _rows_frequency_response(self):
+        fr = self.get("frequency_response")
+        if not isinstance(fr, dict):
+            return None
+        ws = fr.get("frequencies") or []
+        rows = [(e.get("node"), w) + tuple(_at(e.get(k), i) for k in
+                                           ("x_amp", "x_phase", "y_amp", "y_phase"))
+                for e in fr.get("nodes") or [] for i, w in enumerate(ws)]
+        return ["node", "frequency [rad/s]", "x_amp [m/N]", "x_phase [rad]", "y_amp [m/N]",
+                "y_phase [rad]"], rows
 
     def _rows_support_intersections(self):
         c = self.get("critical_speed_map")
