@@ -43,6 +43,9 @@ TABLE["sweep"] = {"param": "speed", "from": 300, "to": 500, "step": 100}
 # springs, the inter-shaft one is left as it is
 CRITICAL = {"analysis": "critical_speed_map", "preset": "twin-spool",
             "sweep": {"values": [1e6, 1e8], "speeds": {"from": 0, "to": 2000, "step": 250}}}
+FREQUENCY = {"analysis": "frequency_response", "speed": 0,
+             "sweep": {"values": [100, 600], "input": "disk2.y"},
+             "output": {"nodes": ["disk1", "ring1"]}}
 DIVERGE = {"analysis": "response", "speed": 2400, "rub": {"disk1": True, "disk2": True},
            "model": {"disks": {"disk1": {"rub": {"mu": 0.3}}}},
            "solver": {"transient_revs": 50, "record_revs": 16, "steps_per_rev": 64}}
@@ -154,7 +157,7 @@ def main():
         return 0
     req, bad, sweep, div = write(RESPONSE), write({"analysis": "response", "G": -1}), \
         write(SWEEP), write(DIVERGE)
-    unb, tab, crit = write(UNBALANCE), write(TABLE), write(CRITICAL)
+    unb, tab, crit, frq = write(UNBALANCE), write(TABLE), write(CRITICAL), write(FREQUENCY)
     try:
         cli("rotor preset paper", ["preset", "paper"], 0)
         cli("rotor validate (good)", ["validate", req], 0)
@@ -170,9 +173,10 @@ def main():
                                                         os.devnull], 0)
         cli("rotor run critical speed map, two spools", ["run", crit, "--threads", "2", "-o",
                                                          os.devnull], 0)
+        cli("rotor run frequency response at rest", ["run", frq, "-o", os.devnull], 0)
         daemon_session()
     finally:
-        for f in (req, bad, sweep, div, unb, tab, crit):
+        for f in (req, bad, sweep, div, unb, tab, crit, frq):
             os.unlink(f)
     failed = results.count(False)
     print("%d passed, %d failed" % (len(results) - failed, failed))
