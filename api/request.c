@@ -612,64 +612,53 @@ static int set_values(axis_out *a, int n, api_errors *e)
     return 0;
 }
 
-/* sweep.dof: "<node>.x" or "<node>.y" (default the default node's y). */
-static void parse_sweep_dof(const json_t *sj, api_request *req, int model_ok, api_errors *e)
+/* A DOF member sj[key]: "<node>.x" or "<node>.y" (absent: the default
+ * node's, component def_comp) into name (API_NAME_LEN + 2), *ref and
+ * *comp (0 x, 1 y); errors at ptr. */
+static void parse_node_dof(const json_t *sj, const char *key, const char *ptr, int def_comp,
+                           api_request *req, int model_ok, char *name, api_node_ref *ref,
+                           int *comp, api_errors *e)
 {
     rotor_model *m = &req->base.model;
-    const json_t *dj = json_object_get(sj, "dof");
+    const json_t *dj = json_object_get(sj, key);
     if (dj && (!json_is_string(dj) || json_string_length(dj) >= API_NAME_LEN)) {
-        api_errors_add(e, "/sweep/dof", "must be <node>.x or <node>.y");
+        api_errors_add(e, ptr, "must be <node>.x or <node>.y");
         return;
     }
     if (dj) {
-        snprintf(req->dof_name, sizeof req->dof_name, "%s", json_string_value(dj));
+        snprintf(name, API_NAME_LEN + 2, "%s", json_string_value(dj));
     } else {
         char node0[API_NAME_LEN];
         default_node(m, node0, sizeof node0);
-        snprintf(req->dof_name, sizeof req->dof_name, "%s.y", node0);
+        snprintf(name, API_NAME_LEN + 2, "%s.%c", node0, def_comp ? 'y' : 'x');
     }
     char node[API_NAME_LEN + 2];
-    snprintf(node, sizeof node, "%s", req->dof_name);
+    snprintf(node, sizeof node, "%s", name);
     char *dot = strrchr(node, '.');
     if (!dot || (strcmp(dot, ".x") != 0 && strcmp(dot, ".y") != 0)) {
-        api_errors_add(e, "/sweep/dof", "must be <node>.x or <node>.y");
+        api_errors_add(e, ptr, "must be <node>.x or <node>.y");
         return;
     }
-    req->dof_comp = dot[1] == 'y';
+    *comp = dot[1] == 'y';
     *dot = '\0';
     const char *why;
-    if (model_ok && resolve_node(m, node, &req->dof_ref, &why) != 0)
-        api_errors_add(e, "/sweep/dof", "%s: %s", node, why);
+    if (model_ok && resolve_node(m, node, ref, &why) != 0)
+        api_errors_add(e, ptr, "%s: %s", node, why);
 }
 
-/* sweep.input of a frequency response: "<node>.x" or "<node>.y", the DOF
- * of the unit force (default the default node's x). */
+/* sweep.dof: the kept DOF (default the default node's y). */
+static void parse_sweep_dof(const json_t *sj, api_request *req, int model_ok, api_errors *e)
+{
+    parse_node_dof(sj, "dof", "/sweep/dof", 1, req, model_ok, req->dof_name, &req->dof_ref,
+                   &req->dof_comp, e);
+}
+
+/* sweep.input of a frequency response: the DOF of the unit force
+ * (default the default node's x). */
 static void parse_frf_input(const json_t *sj, api_request *req, int model_ok, api_errors *e)
 {
-    const json_t *ij = json_object_get(sj, "input");
-    if (ij && (!json_is_string(ij) || json_string_length(ij) >= API_NAME_LEN)) {
-        api_errors_add(e, "/sweep/input", "must be <node>.x or <node>.y");
-        return;
-    }
-    if (ij) {
-        snprintf(req->input_name, sizeof req->input_name, "%s", json_string_value(ij));
-    } else {
-        char node0[API_NAME_LEN];
-        default_node(&req->base.model, node0, sizeof node0);
-        snprintf(req->input_name, sizeof req->input_name, "%s.x", node0);
-    }
-    char node[API_NAME_LEN + 2];
-    snprintf(node, sizeof node, "%s", req->input_name);
-    char *dot = strrchr(node, '.');
-    if (!dot || (strcmp(dot, ".x") != 0 && strcmp(dot, ".y") != 0)) {
-        api_errors_add(e, "/sweep/input", "must be <node>.x or <node>.y");
-        return;
-    }
-    req->input_comp = dot[1] == 'y';
-    *dot = '\0';
-    const char *why;
-    if (model_ok && resolve_node(&req->base.model, node, &req->input_ref, &why) != 0)
-        api_errors_add(e, "/sweep/input", "%s: %s", node, why);
+    parse_node_dof(sj, "input", "/sweep/input", 0, req, model_ok, req->input_name,
+                   &req->input_ref, &req->input_comp, e);
 }
 
 /* Checks that model parameter values v[0..n-1] make models core accepts. */

@@ -1155,6 +1155,25 @@ static void cs_intersections(builder *b, json_t *arr, const rotor_sweep *sw, int
     }
 }
 
+/* Output node k's entry of a per-node section, appended to nodes: its
+ * name and location, and an empty array under each of the n keys (col[c]
+ * is keys[c]'s, owned by the entry).  NULL on OOM. */
+static json_t *node_entry(builder *b, json_t *nodes, const api_job *job, int k,
+                          const char *const *keys, int n, json_t **col)
+{
+    json_t *no = new_object(b);
+    append(b, nodes, no);
+    if (!no)
+        return NULL;
+    set(b, no, "node", json_string(job->req.out_name[k]));
+    put_location(b, no, job, job->req.out_ref[k]);
+    for (int c = 0; c < n; c++) {
+        col[c] = new_array(b);
+        set(b, no, keys[c], col[c]);
+    }
+    return no;
+}
+
 /* Frequency response (docs/api.md): per output node the receptances of x
  * and y to the unit force at sweep.input, amplitude [m/N] and phase. */
 static void frequency_section(builder *b, json_t *doc, const api_job *job, json_t *failures)
@@ -1182,17 +1201,9 @@ static void frequency_section(builder *b, json_t *doc, const api_job *job, json_
     }
     static const char *const keys[4] = {"x_amp", "x_phase", "y_amp", "y_phase"};
     for (int k = 0; k < nn && !b->bad; k++) {
-        json_t *no = new_object(b);
-        append(b, nodes, no);
-        if (!no)
-            break;
-        set(b, no, "node", json_string(job->req.out_name[k]));
-        put_location(b, no, job, job->req.out_ref[k]);
         json_t *col[4];
-        for (int c = 0; c < 4; c++) {
-            col[c] = new_array(b);
-            set(b, no, keys[c], col[c]);
-        }
+        if (!node_entry(b, nodes, job, k, keys, 4, col))
+            break;
         for (int i = 0; i < n && !b->bad; i++) {
             const rotor_point_result *r = rotor_sweep_result(sw, i);
             double v[4] = {NAN, NAN, NAN, NAN};
@@ -1380,17 +1391,9 @@ static void unbalance_section(builder *b, json_t *doc, const api_job *job, json_
         set(b, lo, "shafts", sh);
         set(b, lo, "nodes", nodes);
         for (int k = 0; k < nn && !b->bad; k++) {
-            json_t *no = new_object(b);
-            append(b, nodes, no);
+            json_t *col[7], *no = node_entry(b, nodes, job, k, keys, 7, col);
             if (!no)
                 break;
-            set(b, no, "node", json_string(job->req.out_name[k]));
-            put_location(b, no, job, job->req.out_ref[k]);
-            json_t *col[7];
-            for (int c = 0; c < 7; c++) {
-                col[c] = new_array(b);
-                set(b, no, keys[c], col[c]);
-            }
             if (b->bad)
                 break;
             for (int i = 0; i < n; i++) {

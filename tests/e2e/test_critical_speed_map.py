@@ -30,7 +30,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
-from harness import ROTOR, check, rotor_result, run as run_tests  # noqa: E402
+from harness import ROTOR, check, rotor_result, rotor_validate, run as run_tests  # noqa: E402
 
 RHO, E, G_SHEAR = 7810.0, 211e9, 81.2e9   # ROSS's steel
 NU = E / (2 * G_SHEAR) - 1
@@ -208,14 +208,6 @@ def test_ball_bearing_supports_bracket_the_critical_speed():
           abs(ks[1] / ks[0] - 10 ** 0.2) < 1e-12, ks[:3])
 
 
-def rotor_validate(req):
-    with tempfile.TemporaryDirectory() as d:
-        p = os.path.join(d, "req.json")
-        with open(p, "w") as f:
-            json.dump(req, f)
-        return subprocess.run([ROTOR, "validate", p], capture_output=True, text=True, timeout=60)
-
-
 def test_errors_have_pointers():
     bad = [({"param": "speed"}, "/sweep/param"),
            ({"values": [1e6, -1]}, "/sweep/values/1"),
@@ -227,19 +219,18 @@ def test_errors_have_pointers():
            ({"speeds": {"from": 0, "to": 3000, "step": 50, "param": "G"}}, "/sweep/speeds/param"),
            ({"step": 10}, "/sweep/step")]
     for sweep, ptr in bad:
-        p = rotor_validate({"analysis": "critical_speed_map", "sweep": sweep})
-        check(p.returncode != 0 and ('"%s"' % ptr) in p.stdout + p.stderr,
-              (sweep, ptr, p.stdout, p.stderr))
+        rc, out, err = rotor_validate({"analysis": "critical_speed_map", "sweep": sweep})
+        check(rc != 0 and ('"%s"' % ptr) in out + err, (sweep, ptr, out, err))
     # a damper left as it is: an undamped map must sweep it
     sfd = {"R": 0.06477, "L": 0.02286, "c": 7.62e-5, "mu": 0.02797, "k": 2.5e7}
     mdl = {"bearings": {"bearing2": {"ring": {"k": 0, "c": 0, "sfd": sfd}}}}
-    p = rotor_validate({"analysis": "critical_speed_map", "model": mdl,
-                        "sweep": {"bearings": ["bearing1"]}})
-    check(p.returncode != 0 and '"/sweep/bearings"' in p.stdout + p.stderr and
-          "squeeze-film" in p.stdout + p.stderr, (p.stdout, p.stderr))
+    rc, out, err = rotor_validate({"analysis": "critical_speed_map", "model": mdl,
+                                   "sweep": {"bearings": ["bearing1"]}})
+    check(rc != 0 and '"/sweep/bearings"' in out + err and "squeeze-film" in out + err,
+          (out, err))
     # the normalised request states the defaults
-    p = rotor_validate({"analysis": "critical_speed_map"})
-    sw = json.loads(p.stdout)["sweep"]
+    rc, out, err = rotor_validate({"analysis": "critical_speed_map"})
+    sw = json.loads(out)["sweep"]
     check(sw == {"param": "k", "from": 1e5, "to": 1e10, "points": 26,
                  "speeds": {"from": 0, "to": 3000, "step": 50},
                  "bearings": ["bearing1", "bearing2"]}, sw)

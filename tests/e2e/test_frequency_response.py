@@ -28,7 +28,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
-from harness import ROTOR, check, rotor_result, run as run_tests  # noqa: E402
+from harness import ROTOR, check, rotor_result, rotor_validate, run as run_tests  # noqa: E402
 
 E, RHO, R, L = 2.1e14, 1.0, 0.05, 0.5   # a shaft 1000x steel's stiffness, nearly massless
 MD, K_B, C_B = 20.0, 1e6, 600.0
@@ -130,14 +130,6 @@ def test_reciprocity_at_rest_and_gyroscopic_break():
           (rest, zero, spin))
 
 
-def rotor_validate(req):
-    with tempfile.TemporaryDirectory() as d:
-        p = os.path.join(d, "req.json")
-        with open(p, "w") as f:
-            json.dump(req, f)
-        return subprocess.run([ROTOR, "validate", p], capture_output=True, text=True, timeout=60)
-
-
 def test_errors_and_defaults():
     bad = [({"sweep": {"param": "speed"}}, "/sweep/param"),
            ({"sweep": {"input": "disk1.z"}}, "/sweep/input"),
@@ -146,12 +138,12 @@ def test_errors_and_defaults():
            ({"sweep": {"values": [-1]}}, "/sweep/values/0"),
            ({"speed": -1}, "/speed")]
     for extra, ptr in bad:
-        p = rotor_validate(dict({"analysis": "frequency_response"}, **extra))
-        check(p.returncode != 0 and ('"%s"' % ptr) in p.stdout + p.stderr,
-              (extra, ptr, p.stdout, p.stderr))
-    p = rotor_validate({"analysis": "frequency_response", "speed": 0})
-    check(p.returncode == 0, p.stderr)
-    sw = json.loads(p.stdout)["sweep"]
+        rc, out, err = rotor_validate(dict({"analysis": "frequency_response"}, **extra))
+        check(rc != 0 and ('"%s"' % ptr) in out + err,
+              (extra, ptr, out, err))
+    rc, out, err = rotor_validate({"analysis": "frequency_response", "speed": 0})
+    check(rc == 0, err)
+    sw = json.loads(out)["sweep"]
     check(sw == {"param": "frequency", "from": 0, "to": 3000, "step": 10, "input": "disk1.x"}, sw)
 
 

@@ -183,16 +183,24 @@ def check_clean_sigterm_exit(daemon):
     check(rc == 0 and not bad, (rc, bad[:5]))
 
 
-def rotor_run(req, timeout=120):
-    """`build/rotor run FILE` with the request written to a temporary FILE:
-    (returncode, stdout bytes, stderr bytes)."""
+def rotor_run(req, timeout=120, command="run"):
+    """`build/rotor run FILE` (or another command: validate) with the
+    request written to a temporary FILE: (returncode, stdout bytes, stderr
+    bytes)."""
     with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
         json.dump(req, f)
     try:
-        p = subprocess.run([ROTOR, "run", f.name], capture_output=True, timeout=timeout)
+        p = subprocess.run([ROTOR, command, f.name], capture_output=True, timeout=timeout)
     finally:
         os.unlink(f.name)
     return p.returncode, p.stdout, p.stderr
+
+
+def rotor_validate(req):
+    """`build/rotor validate` on req: (returncode, stdout text, stderr
+    text); the stdout is the normalised request, or the problem."""
+    rc, out, err = rotor_run(req, 60, "validate")
+    return rc, out.decode(), err.decode()
 
 
 def rotor_result(req, timeout=120):

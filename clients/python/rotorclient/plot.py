@@ -533,6 +533,16 @@ def unwrap_degrees(phases):
     return out
 
 
+def phase_degrees(phases, amps, unwrap=True):
+    """Phases (rad, None where missing) in degrees, NaN where missing or
+    where the amplitude is 0 (no motion, no phase); made continuous along
+    the values with unwrap (else -180..180)."""
+    phase = [None if p is None or not a else p for p, a in zip(phases, amps)]
+    if unwrap:
+        return unwrap_degrees(phase)
+    return [math.nan if p is None else math.degrees(p) for p in phase]
+
+
 def unbalance_response(result, nodes=None, unwrap=True, figsize=(9, 6.5)):
     """The Bode plot of an unbalance response: the semi-major axis of each
     output node's orbit ellipse (µm, log scale) and, below, the phase of
@@ -574,25 +584,31 @@ def unbalance_response(result, nodes=None, unwrap=True, figsize=(9, 6.5)):
                     ax.annotate("AF %.3g" % pk["amplification_factor"],
                                 (pk["speed"], pk["amplitude"] * UM), textcoords="offset points",
                                 xytext=(4, 4), fontsize="x-small", color=colour)
-            # the phase is undefined where x does not move (at rest)
-            phase = [None if p is None or not a else p for p, a in zip(e["x_phase"], e["x_amp"])]
-            ph = unwrap_degrees(phase) if unwrap else                 [math.nan if p is None else math.degrees(p) for p in phase]
+            ph = phase_degrees(e["x_phase"], e["x_amp"], unwrap)
             axp.plot(speeds, ph, style, color=colour, lw=1.1, label=lab, gid=gid + "-phase")
             drawn += 1
     if not drawn:
         raise ValueError("the result has no unbalance response%s"
                          % (" of %s" % ", ".join(nodes) if nodes else ""))
+    return _finish_bode(fig, ax, axp, r, speeds, unwrap, "orbit semi-major axis (µm)",
+                        "Unbalance response: ", "phase of x (°)", "speed Ω (rad/s)")
+
+
+def _finish_bode(fig, ax, axp, r, xs, unwrap, ylabel, what, phase_label, xlabel):
+    """The two panels of a Bode plot once their curves are drawn: the
+    amplitude's log axis, failed points, labels and legend; the phase's
+    labels (and -180..180 ticks when not unwrapped)."""
     ax.set_yscale("log")
     if r.failures:
-        _mark_failures(fig, ax, r, values_of=speeds)
-    if speeds:
-        ax.set_xlim(min(speeds), max(speeds))
-    ax.set_ylabel("orbit semi-major axis (µm)")
+        _mark_failures(fig, ax, r, values_of=xs)
+    if xs:
+        ax.set_xlim(min(xs), max(xs))
+    ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3, which="both")
     _legend_outside(ax)
-    ax.set_title("Unbalance response: " + title(r), fontsize="medium")
-    axp.set_ylabel("phase of x (°)")
-    axp.set_xlabel("speed Ω (rad/s)")
+    ax.set_title(what + title(r), fontsize="medium")
+    axp.set_ylabel(phase_label)
+    axp.set_xlabel(xlabel)
     axp.grid(alpha=0.3)
     axp.set_gid("phase-axes")
     if not unwrap:
@@ -669,29 +685,15 @@ def frequency_response(result, nodes=None, unwrap=True, figsize=(9, 6.5)):
             gid = "frf-%s-%s" % (e["node"], comp)
             ax.plot(ws, amp, style, color="C%d" % (ni % 10), lw=1.1,
                     label="%s %s / F" % (name, comp), gid=gid)
-            phase = [None if p is None or not a else p
-                     for p, a in zip(e[comp + "_phase"], e[comp + "_amp"])]
-            ph = unwrap_degrees(phase) if unwrap else \
-                [math.nan if p is None else math.degrees(p) for p in phase]
+            ph = phase_degrees(e[comp + "_phase"], e[comp + "_amp"], unwrap)
             axp.plot(ws, ph, style, color="C%d" % (ni % 10), lw=1.1, gid=gid + "-phase")
             drawn += 1
     if not drawn:
         raise ValueError("the result has no frequency response%s"
                          % (" of %s" % ", ".join(nodes) if nodes else ""))
-    ax.set_yscale("log")
-    if r.failures:
-        _mark_failures(fig, ax, r, values_of=ws)
-    if ws:
-        ax.set_xlim(min(ws), max(ws))
-    ax.set_ylabel("receptance to a force at %s (m/N)" % fr.get("input"))
-    ax.grid(alpha=0.3, which="both")
-    _legend_outside(ax)
-    ax.set_title("Frequency response: " + title(r), fontsize="medium")
-    axp.set_ylabel("phase (°)")
-    axp.set_xlabel("excitation frequency ω (rad/s)")
-    axp.grid(alpha=0.3)
-    axp.set_gid("phase-axes")
-    return _finish(fig)
+    return _finish_bode(fig, ax, axp, r, ws, unwrap,
+                        "receptance to a force at %s (m/N)" % fr.get("input"),
+                        "Frequency response: ", "phase (°)", "excitation frequency ω (rad/s)")
 
 
 def critical_speed_map(result, figsize=(9, 6)):
