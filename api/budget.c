@@ -56,6 +56,8 @@
 #define UNBALANCE_PEAK_SOLVES_MAX 20000 /* linear solves for refining peaks */
 #define UNBALANCE_PEAK_SOLVES_PER_CURVE 160.0   /* four peaks of 40 solves */
 #define CAMPBELL_REFINE_PER_LINE (8.0 * API_CAMPBELL_MODES)   /* a root find per branch */
+#define CRITICAL_TRIALS_MAX 256          /* trial stiffnesses for the intersections */
+#define CRITICAL_TRIALS_PER_BEARING 24.0 /* expected: 2 directions x 2-3 modes x 5 */
 #define TANGENT_S_PER_DOF2 1e-9         /* a tangent column through one step */
 #define CONT_PERIODS_PER_POINT 8.0
 #define BYTES_PER_NUMBER 24.0
@@ -137,6 +139,31 @@ int api_unbalance_peak_solves(const api_request *req)
     model_size(&req->base.model, &dof, &ch);
     return (int)min2(floor(API_MAX_UNCANCELLABLE_S / unbalance_solve_s(req, dof)),
                      UNBALANCE_PEAK_SOLVES_MAX);
+}
+
+/* A critical speed map's point: its system, its Campbell speeds and the
+ * crossings' root finds (a system per speed where a bearing the map does
+ * not set is tabulated over speed: the swept ones become constant springs). */
+static double critical_point_s(const api_request *req, double dof)
+{
+    const rotor_model *m = &req->base.model;
+    int tables = 0;
+    for (int b = 0; b < m->n_bearings; b++)
+        tables |= m->bearings[b].type == ROTOR_BEARING_LINEAR && m->bearings[b].n_table > 0 &&
+                  !((unsigned)req->param.index & (1u << b));
+    double per_speed = campbell_speed_s(dof) +
+                       (tables ? BUILD_S_BASE + BUILD_S_PER_DOF3 * dof * dof * dof : 0);
+    double trials = min2(api_campbell_refine_evals(req), CAMPBELL_REFINE_PER_LINE);
+    return BUILD_S_BASE + BUILD_S_PER_DOF3 * dof * dof * dof +
+           (req->n_cs_speeds + trials) * per_speed;
+}
+
+int api_critical_intersection_trials(const api_request *req)
+{
+    double dof, ch;
+    model_size(&req->base.model, &dof, &ch);
+    return (int)min2(floor(API_MAX_UNCANCELLABLE_S / critical_point_s(req, dof)),
+                     CRITICAL_TRIALS_MAX);
 }
 
 void api_budget_estimate(const api_request *req, api_budget *out)
@@ -227,19 +254,23 @@ void api_budget_estimate(const api_request *req, api_budget *out)
     }
     case ROTOR_ANALYSIS_CRITICAL_MAP: {
         /* per stiffness: its own system, a Campbell diagram over the
-         * speeds and the 1x crossings' root finds */
+         * speeds and the 1x crossings' root finds; after the map, the
+         * intersections' trial stiffnesses (a few per bearing expected) */
+        double per_point = critical_point_s(req, dof);
+        double trials = min2(api_critical_intersection_trials(req),
+                             CRITICAL_TRIALS_PER_BEARING * req->base.model.n_bearings);
+        out->cpu_s = build_s + (points + trials) * per_point;
         double per_speed = campbell_speed_s(dof);
-        double speeds = req->n_cs_speeds;
-        double refine = api_campbell_refine_evals(req);
-        double trials = min2(refine, CAMPBELL_REFINE_PER_LINE);
-        double tables = tabulated(&req->base.model) ? (speeds + trials) * build_s : 0;
-        out->cpu_s = build_s + points * (build_s + (speeds + trials) * per_speed + tables);
         if (per_speed > out->uncancellable_s)
             out->uncancellable_s = per_speed;
+        double refine = api_campbell_refine_evals(req);
         if (refine * per_speed > out->uncancellable_s)
             out->uncancellable_s = refine * per_speed;
+        if (trials * per_point > out->uncancellable_s)
+            out->uncancellable_s = trials * per_point;
         /* per stiffness: its critical speeds, a few numbers each */
-        numbers = points * (1 + 4.0 * API_CAMPBELL_MODES) + speeds * 4.0 * ROTOR_MAX_BEARINGS;
+        numbers = points * (1 + 4.0 * API_CAMPBELL_MODES) +
+                  req->n_cs_speeds * 4.0 * ROTOR_MAX_BEARINGS;
         break;
     }
     case ROTOR_ANALYSIS_FREQUENCY_RESPONSE: {

@@ -651,7 +651,8 @@ static table_status table_frequency(FILE *f, const json_t *doc)
     return TABLE_OK;
 }
 
-/* support_intersections: bearing, direction, mode, k [N/m], speed [rad/s].
+/* support_intersections: bearing, direction, mode, k [N/m], speed [rad/s],
+ * refined.
  * One row per meeting of a mode's curve with a swept bearing's own
  * stiffness curve (critical_speed_map.intersections). */
 static table_status table_support_intersections(FILE *f, const json_t *doc)
@@ -661,13 +662,13 @@ static table_status table_support_intersections(FILE *f, const json_t *doc)
         return TABLE_ABSENT;
     if (!f)
         return TABLE_OK;
-    fputs("bearing,direction,mode,k [N/m],speed [rad/s]\n", f);
-    static const char *const cols[] = {"direction", "mode", "stiffness", "speed"};
+    fputs("bearing,direction,mode,k [N/m],speed [rad/s],refined\n", f);
+    static const char *const cols[] = {"direction", "mode", "stiffness", "speed", "refined"};
     size_t i;
     const json_t *x;
     json_array_foreach(array_member(c, "intersections"), i, x) {
         put_text(f, str_member(x, "bearing"));
-        put_members(f, x, cols, 4);
+        put_members(f, x, cols, 5);
         eol(f);
     }
     return TABLE_OK;

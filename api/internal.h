@@ -260,6 +260,10 @@ int api_campbell_refine_evals(const api_request *req);
 /* The solves an unbalance response's peaks may be refined with, in all
  * (rotor_unbalance_peaks): what fits in the uncancellable cap. */
 int api_unbalance_peak_solves(const api_request *req);
+/* The trial stiffnesses a critical speed map's intersections may be
+ * refined with, in all (rotor_critical_intersections): each a point of the
+ * map, as many as fit in the uncancellable cap. */
+int api_critical_intersection_trials(const api_request *req);
 
 /* ---- hash (hash.c) ------------------------------------------------------ */
 

@@ -1093,68 +1093,6 @@ static double support_stiffness(const rotor_system *sys, rotor_model *at, int b,
     return kr > 0 && kh > 0 ? kh * kr / (kh + kr) : NAN;
 }
 
-/* Mode j's critical speed at point i (NAN: none, or the point failed). */
-static double cs_speed(const rotor_sweep *sw, int i, int j)
-{
-    const rotor_point_result *r = rotor_sweep_result(sw, i);
-    return r->status == ROTOR_OK && j < r->n_critical ? r->critical[j].speed : NAN;
-}
-
-/* The support curve K(speed) by linear interpolation over the speeds (the
- * end values outside). */
-static double curve_at(const double *sp, const double *K, int n, double w)
-{
-    if (w <= sp[0])
-        return K[0];
-    for (int s = 0; s + 1 < n; s++)
-        if (w <= sp[s + 1])
-            return K[s] + (w - sp[s]) / (sp[s + 1] - sp[s]) * (K[s + 1] - K[s]);
-    return K[n - 1];
-}
-
-/* Where mode j's curve (its critical speed against ln k, linear between
- * the map's stiffnesses) meets the support curve K: the roots of
- * ln K(speed(k)) - ln k, by bisection to 1e-12 in ln k. */
-static void cs_intersections(builder *b, json_t *arr, const rotor_sweep *sw, int j,
-                             const double *sp, const double *K, int n_sp, const char *bearing,
-                             const char *dir)
-{
-    int n = rotor_sweep_count(sw);
-    for (int i = 0; i + 1 < n; i++) {
-        double k0 = rotor_sweep_value(sw, i), k1 = rotor_sweep_value(sw, i + 1);
-        double w0 = cs_speed(sw, i, j), w1 = cs_speed(sw, i + 1, j);
-        if (isnan(w0) || isnan(w1) || !(k0 > 0) || !(k1 > 0) || k0 == k1)
-            continue;
-        double a = log(k0), z = log(k1);
-        double ga = log(curve_at(sp, K, n_sp, w0)) - a, gz = log(curve_at(sp, K, n_sp, w1)) - z;
-        if (!(ga * gz <= 0) || (gz == 0 && i + 2 < n))
-            continue;   /* no crossing here (or counted at the next start) */
-        double lo = a, hi = z, glo = ga;
-        for (int it = 0; it < 200 && fabs(hi - lo) > 1e-12; it++) {
-            double mid = 0.5 * (lo + hi);
-            double w = w0 + (mid - a) / (z - a) * (w1 - w0);
-            double g = log(curve_at(sp, K, n_sp, w)) - mid;
-            if ((g > 0) == (glo > 0)) {
-                lo = mid;
-                glo = g;
-            } else {
-                hi = mid;
-            }
-        }
-        double lk = 0.5 * (lo + hi);
-        json_t *x = new_object(b);
-        append(b, arr, x);
-        if (!x)
-            return;
-        set(b, x, "bearing", json_string(bearing));
-        set(b, x, "direction", json_string(dir));
-        set(b, x, "mode", json_integer(j));
-        set(b, x, "stiffness", num(b, exp(lk), "critical_speed_map.intersections"));
-        set(b, x, "speed", num(b, w0 + (lk - a) / (z - a) * (w1 - w0),
-                                  "critical_speed_map.intersections"));
-    }
-}
-
 /* Output node k's entry of a per-node section, appended to nodes: its
  * name and location, and an empty array under each of the n keys (col[c]
  * is keys[c]'s, owned by the entry).  NULL on OOM. */
@@ -1221,6 +1159,56 @@ static void frequency_section(builder *b, json_t *doc, const api_job *job, json_
     }
 }
 
+/* Mode j's critical speed at point i (NAN: none, or the point failed). */
+static double cs_speed(const rotor_sweep *sw, int i, int j)
+{
+    const rotor_point_result *r = rotor_sweep_result(sw, i);
+    return r->status == ROTOR_OK && j < r->n_critical ? r->critical[j].speed : NAN;
+}
+
+/* Where each mode's curve meets the support curve K
+ * (rotor_critical_intersections, refined while *trials last): at most
+ * n_modes x (points - 1) of them, into xs (with their mode); their count,
+ * -1 on failure. */
+static int curve_intersections(const rotor_sweep *sw, int n_modes, const double *K, int *trials,
+                               rotor_support_crossing *xs, int *mode)
+{
+    int n = 0;
+    for (int j = 0; j < n_modes; j++) {
+        rotor_support_crossing *one = NULL;
+        int m = 0;
+        rotor_error err;
+        memset(&err, 0, sizeof err);
+        if (rotor_critical_intersections(sw, j, K, trials, &one, &m, &err) != ROTOR_OK) {
+            free(one);
+            return -1;
+        }
+        for (int i = 0; i < m; i++) {
+            mode[n] = j;
+            xs[n++] = one[i];
+        }
+        free(one);
+    }
+    return n;
+}
+
+static void put_intersections(builder *b, json_t *arr, const rotor_support_crossing *xs,
+                              const int *mode, int n, const char *bearing, const char *dir)
+{
+    for (int i = 0; i < n; i++) {
+        json_t *x = new_object(b);
+        append(b, arr, x);
+        if (!x)
+            break;
+        set(b, x, "bearing", json_string(bearing));
+        set(b, x, "direction", json_string(dir));
+        set(b, x, "mode", json_integer(mode[i]));
+        set(b, x, "stiffness", num(b, xs[i].stiffness, "critical_speed_map.intersections"));
+        set(b, x, "speed", num(b, xs[i].speed, "critical_speed_map.intersections"));
+        set(b, x, "refined", json_boolean(xs[i].refined));
+    }
+}
+
 static void critical_map_section(builder *b, json_t *doc, const api_job *job, json_t *failures)
 {
     const rotor_sweep *sw = job->sweep;
@@ -1276,14 +1264,19 @@ static void critical_map_section(builder *b, json_t *doc, const api_job *job, js
             append(b, v, num_or_null(b, cs_speed(sw, i, j), "critical_speed_map.modes"));
     }
     /* the swept bearings' own stiffness over the speeds, and where the
-     * modes' curves meet it */
+     * modes' curves meet it: root finds at trial stiffnesses from a budget
+     * that fits the uncancellable cap */
+    int trials = api_critical_intersection_trials(&job->req);
+    /* a curve met before (another bearing alike) is not searched again */
+    int max_x = n_modes * (n > 1 ? n - 1 : 1) + 1, n_curves = 0;
     rotor_model *at = malloc(sizeof *at);
-    double *K = malloc(sizeof(double) * (size_t)(n_sp > 0 ? n_sp : 1));
-    if (!at || !K) {
+    double *K = malloc(sizeof(double) * (size_t)(n_sp > 0 ? n_sp : 1) * 2 * ROTOR_MAX_BEARINGS);
+    rotor_support_crossing *xs = malloc(sizeof *xs * (size_t)max_x * 2 * ROTOR_MAX_BEARINGS);
+    int *mode = malloc(sizeof *mode * (size_t)max_x * 2 * ROTOR_MAX_BEARINGS);
+    int cnt[2 * ROTOR_MAX_BEARINGS];
+    if (!at || !K || !xs || !mode) {
         b->bad = 1;
-        free(at);
-        free(K);
-        return;
+        goto out;
     }
     for (int g = 0; g < md->n_bearings; g++) {
         if (!(mask & (1u << g)))
@@ -1294,21 +1287,38 @@ static void critical_map_section(builder *b, json_t *doc, const api_job *job, js
             break;
         set(b, so, "bearing", json_string(md->bearings[g].name));
         for (int dir = 0; dir < 2; dir++) {
+            double *k = K + (size_t)n_curves * n_sp;
             int ok = 1;
             for (int s = 0; s < n_sp; s++) {
                 *at = job->req.base.model;
-                K[s] = support_stiffness(sys, at, g, dir, sp[s]);
-                ok &= K[s] > 0;
+                k[s] = support_stiffness(sys, at, g, dir, sp[s]);
+                ok &= k[s] > 0;
             }
             set(b, so, dir ? "kyy" : "kxx",
-                ok ? num_array(b, K, n_sp, 1, "critical_speed_map.support") : json_null());
-            for (int j = 0; ok && j < n_modes; j++)
-                cs_intersections(b, isx, sw, j, sp, K, n_sp, md->bearings[g].name,
-                                 dir ? "y" : "x");
+                ok ? num_array(b, k, n_sp, 1, "critical_speed_map.support") : json_null());
+            if (!ok)
+                continue;
+            int c = 0;
+            while (c < n_curves && memcmp(K + (size_t)c * n_sp, k, sizeof(double) * n_sp) != 0)
+                c++;
+            if (c == n_curves) {
+                cnt[c] = curve_intersections(sw, n_modes, k, &trials, xs + (size_t)c * max_x,
+                                             mode + (size_t)c * max_x);
+                if (cnt[c] < 0) {
+                    b->bad = 1;
+                    goto out;
+                }
+                n_curves++;
+            }
+            put_intersections(b, isx, xs + (size_t)c * max_x, mode + (size_t)c * max_x, cnt[c],
+                              md->bearings[g].name, dir ? "y" : "x");
         }
     }
+out:
     free(at);
     free(K);
+    free(xs);
+    free(mode);
     set(b, o, "failures", json_incref(failures));
 }
 

@@ -295,6 +295,26 @@ typedef struct rotor_unbalance_peak {
 rotor_status rotor_unbalance_peaks(const rotor_sweep *sw, int line, int node, int *solves,
                                    rotor_unbalance_peak **out, int *n_out, rotor_error *err);
 
+/* ---- critical speed map: where a mode meets a support curve --------------- */
+
+typedef struct rotor_support_crossing {
+    double stiffness;   /* [N/m] */
+    double speed;       /* the mode's critical speed there [rad/s] */
+    int refined;        /* 1: a root find on the critical speeds at trial
+                           stiffnesses; 0: the map's log-linear interpolation */
+} rotor_support_crossing;
+
+/* Where mode j's curve of a finished critical speed map (its j-th lowest
+ * critical speed against the stiffness) meets the support curve K(speed)
+ * (K at the map's Campbell speeds cfg.speeds, linear between, the end
+ * values outside): the roots of ln K(speed(k)) - ln k, bracketed between
+ * the map's stiffnesses with the curve log-linear, then refined by
+ * regula falsi (Illinois) on ln k while *trials (NULL: none) lasts, each
+ * trial one more point of the map (decremented).  Allocates *out. */
+rotor_status rotor_critical_intersections(const rotor_sweep *sw, int mode, const double *K,
+                                          int *trials, rotor_support_crossing **out,
+                                          int *n_out, rotor_error *err);
+
 /* ---- Campbell tracking over a finished campbell sweep ---------------------- */
 
 typedef struct rotor_crossing {

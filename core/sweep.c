@@ -432,6 +432,122 @@ static rotor_status critical_point(const rotor_sweep *sw, const rotor_point *p,
     return st;
 }
 
+/* Mode j's critical speed at map point i (NAN: none, or the point failed). */
+static double critical_of(const rotor_point_result *r, int j)
+{
+    return r->status == ROTOR_OK && j < r->n_critical ? r->critical[j].speed : NAN;
+}
+
+/* The support curve K(w) of rotor_critical_intersections. */
+static double curve_at(const double *sp, const double *K, int n, double w)
+{
+    if (w <= sp[0])
+        return K[0];
+    for (int s = 0; s + 1 < n; s++)
+        if (w <= sp[s + 1])
+            return K[s] + (w - sp[s]) / (sp[s + 1] - sp[s]) * (K[s + 1] - K[s]);
+    return K[n - 1];
+}
+
+/* Mode j's critical speed at a trial stiffness k (a map point of its own):
+ * NAN when it has none or the point fails. */
+static double critical_at(const rotor_sweep *sw, double k, int j)
+{
+    rotor_point p = sw->base;
+    rotor_point_result r;
+    memset(&r, 0, sizeof r);
+    rotor_error e;
+    memset(&e, 0, sizeof e);
+    rotor_status st = sw->apply(sw->ctx, k, &p, &e);
+    if (st == ROTOR_OK)
+        st = critical_point(sw, &p, &r, NULL, &e);
+    r.status = st;
+    double w = critical_of(&r, j);
+    result_free(&r);
+    return w;
+}
+
+rotor_status rotor_critical_intersections(const rotor_sweep *sw, int mode, const double *K,
+                                          int *trials, rotor_support_crossing **out,
+                                          int *n_out, rotor_error *err)
+{
+    const double *sp = sw->cfg.speeds;
+    int n = sw->n, ns = sw->cfg.n_speeds;
+    *n_out = 0;
+    *out = malloc(sizeof **out * (size_t)(n > 1 ? n - 1 : 1));
+    if (!*out)
+        return rotor_fail(err, ROTOR_ENOMEM, "rotor_critical_intersections", "out of memory");
+    if (sw->cfg.analysis != ROTOR_ANALYSIS_CRITICAL_MAP)
+        return ROTOR_OK;
+    for (int i = 0; i + 1 < n; i++) {
+        double k0 = sw->values[i], k1 = sw->values[i + 1];
+        double w0 = critical_of(&sw->res[i], mode), w1 = critical_of(&sw->res[i + 1], mode);
+        if (isnan(w0) || isnan(w1) || !(k0 > 0) || !(k1 > 0) || k0 == k1)
+            continue;
+        double a = log(k0), z = log(k1);
+        double ga = log(curve_at(sp, K, ns, w0)) - a, gz = log(curve_at(sp, K, ns, w1)) - z;
+        if (!(ga * gz <= 0) || (gz == 0 && i + 2 < n))
+            continue;   /* no crossing here (or counted at the next start) */
+        /* the map's estimate: the root of the log-linear curve, by bisection */
+        double lo = a, hi = z, glo = ga;
+        for (int it = 0; it < 200 && fabs(hi - lo) > 1e-12; it++) {
+            double mid = 0.5 * (lo + hi);
+            double w = w0 + (mid - a) / (z - a) * (w1 - w0);
+            double g = log(curve_at(sp, K, ns, w)) - mid;
+            if ((g > 0) == (glo > 0)) {
+                lo = mid;
+                glo = g;
+            } else {
+                hi = mid;
+            }
+        }
+        rotor_support_crossing *x = &(*out)[(*n_out)++];
+        double lk = 0.5 * (lo + hi);
+        x->stiffness = exp(lk);
+        x->speed = w0 + (lk - a) / (z - a) * (w1 - w0);
+        x->refined = 0;
+        /* then on the map's own critical speeds at trial stiffnesses */
+        double best = INFINITY;
+        int side = 0;
+        double fa = w0, fz = w1;
+        for (int it = 0; it < 12 && trials && *trials > 0 && ga != 0 && gz != 0; it++) {
+            double t = a - ga * (z - a) / (gz - ga);
+            if (!(t > a && t < z))
+                break;
+            (*trials)--;
+            double w = critical_at(sw, exp(t), mode);
+            if (isnan(w) || w < fmin(fa, fz) - 1e-9 * fabs(fa) ||
+                w > fmax(fa, fz) + 1e-9 * fabs(fz))
+                break;   /* another mode there, or none: keep what we have */
+            double g = log(curve_at(sp, K, ns, w)) - t;
+            if (fabs(g) < best) {
+                best = fabs(g);
+                x->stiffness = exp(t);
+                x->speed = w;
+                x->refined = 1;
+            }
+            if (fabs(g) <= 1e-12)
+                break;
+            if ((g > 0) == (ga > 0)) {
+                a = t;
+                ga = g;
+                fa = w;
+                if (side < 0)
+                    gz *= 0.5;   /* Illinois */
+                side = -1;
+            } else {
+                z = t;
+                gz = g;
+                fz = w;
+                if (side > 0)
+                    ga *= 0.5;
+                side = 1;
+            }
+        }
+    }
+    return ROTOR_OK;
+}
+
 static rotor_status run_cell(rotor_sweep *sw, int i, const volatile int *cancel, rotor_error *err)
 {
     rotor_point_result *r = &sw->res[i];

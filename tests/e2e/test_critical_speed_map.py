@@ -181,9 +181,38 @@ def test_constant_supports_meet_at_their_critical_speeds():
     n_modes = len(cm["modes"])
     check(len(cm["intersections"]) == 4 * n_modes and n_modes >= 3, (n_modes, cm["intersections"]))
     print("measured: constant supports %.1e N/m: %d intersections at k0 to 1e-9, their speeds "
-          "against the Campbell critical speeds at k0: %.1e (log-linear interpolation, 8 "
-          "stiffnesses a decade)" % (k0, len(cm["intersections"]), worst))
-    check(worst <= 2e-3, worst)
+          "against the Campbell critical speeds at k0: %.1e (refined: the map at the root "
+          "find's trial stiffnesses)" % (k0, len(cm["intersections"]), worst))
+    check(all(x["refined"] for x in cm["intersections"]) and worst <= 1e-9, worst)
+
+
+def test_speed_dependent_support_is_met_where_it_says():
+    """A bearing tabulated over speed (the stiffness rising with it): each
+    intersection found by the root finds is a stiffness k* whose own map
+    point has the mode's critical speed w* with the bearing's table giving
+    k* at w*: K(w*) = k* and crit(k*) = w*."""
+    ex = json.load(open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..",
+                                     "examples", "campbell-bearing-table.json")))
+    mdl = ex["model"]
+    sp = {"from": 0, "to": 1500, "step": 25}
+    cm = run_map(mdl, {"from": 1e6, "to": 1e10, "points": 17, "speeds": sp})
+    cm = cm["critical_speed_map"]
+    xs = [x for x in cm["intersections"] if x["bearing"] == "b1"]
+    check(len(xs) >= 2 and all(x["refined"] for x in xs), xs)
+    sup = cm["support"][0]
+    worst_k = worst_w = 0.0
+    for x in xs:
+        key = "kxx" if x["direction"] == "x" else "kyy"
+        # the curve at w*: linear between the map's speeds, as the map reads it
+        speeds, K = cm["speeds"], sup[key]
+        i = max(k for k in range(len(speeds) - 1) if speeds[k] <= x["speed"])
+        Kw = K[i] + (x["speed"] - speeds[i]) / (speeds[i + 1] - speeds[i]) * (K[i + 1] - K[i])
+        worst_k = max(worst_k, abs(Kw / x["stiffness"] - 1))
+        own = run_map(mdl, {"values": [x["stiffness"]], "speeds": sp})["critical_speed_map"]
+        worst_w = max(worst_w, abs(own["modes"][x["mode"]]["speed"][0] / x["speed"] - 1))
+    print("measured: a tabulated bearing: %d intersections, K(w*) against k* %.1e, the map's "
+          "critical speed at k* against w* %.1e (relative)" % (len(xs), worst_k, worst_w))
+    check(worst_k <= 1e-9 and worst_w <= 1e-12, (worst_k, worst_w))
 
 
 def test_ball_bearing_supports_bracket_the_critical_speed():
@@ -258,7 +287,7 @@ def test_csv_tables_are_the_document():
            (r.split(",") for r in rows[1:])]
     check(got == want, (got, want))
     rows = out["support_intersections"]
-    check(rows[0] == "bearing,direction,mode,k [N/m],speed [rad/s]" and
+    check(rows[0] == "bearing,direction,mode,k [N/m],speed [rad/s],refined" and
           len(rows) == 1 + len(cm["intersections"]), rows)
 
 

@@ -438,8 +438,8 @@ class Result(dict):
         if not isinstance(c, dict):
             return None
         rows = [(x.get("bearing"), x.get("direction"), x.get("mode"), x.get("stiffness"),
-                 x.get("speed")) for x in c.get("intersections") or []]
-        return ["bearing", "direction", "mode", "k [N/m]", "speed [rad/s]"], rows
+                 x.get("speed"), x.get("refined")) for x in c.get("intersections") or []]
+        return ["bearing", "direction", "mode", "k [N/m]", "speed [rad/s]", "refined"], rows
 
     def _rows_failures(self):
         sec = next((self[k] for k in SWEEPS if isinstance(self.get(k), dict)), None)
