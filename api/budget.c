@@ -153,6 +153,8 @@ static double critical_point_s(const api_request *req, double dof)
                   !((unsigned)req->param.index & (1u << b));
     double per_speed = campbell_speed_s(dof) +
                        (tables ? BUILD_S_BASE + BUILD_S_PER_DOF3 * dof * dof * dof : 0);
+    if (!req->cs_synchronous)   /* one eigenproblem at rest */
+        return BUILD_S_BASE + BUILD_S_PER_DOF3 * dof * dof * dof + per_speed;
     double trials = min2(api_campbell_refine_evals(req), CAMPBELL_REFINE_PER_LINE);
     return BUILD_S_BASE + BUILD_S_PER_DOF3 * dof * dof * dof +
            (req->n_cs_speeds + trials) * per_speed;

@@ -227,7 +227,9 @@ typedef struct api_request {
     char input_name[API_NAME_LEN + 2];
     api_node_ref input_ref;
     int input_comp;                   /* 0: x, 1: y */
-    /* critical_speed_map: the Campbell speeds of each stiffness (owned) */
+    /* critical_speed_map: the Campbell speeds of each stiffness (owned);
+     * synchronous 0: the natural frequencies at rest instead */
+    int cs_synchronous;
     double *cs_speeds;
     int n_cs_speeds;
     api_sweep_form cs_form;

@@ -347,6 +347,7 @@ static rotor_status ensure_sweep(api_job *job)
                                 : 0,
             .speeds = job->req.cs_speeds,
             .n_speeds = job->req.n_cs_speeds,
+            .at_rest = job->req.analysis == ROTOR_ANALYSIS_CRITICAL_MAP && !job->req.cs_synchronous,
         };
         memset(&job->err, 0, sizeof job->err);
         /* ctx = the job's own param: it lives as long as the sweep */

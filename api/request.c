@@ -43,7 +43,7 @@ static const char *const AXIS_KEYS[] = {"param", "from", "to", "step", "values",
 /* a critical speed map's: the support stiffness (log-spaced or listed),
  * the Campbell speeds at each, the bearings it sets */
 static const char *const CS_SWEEP_KEYS[] = {"param", "from", "to", "points", "values",
-                                            "speeds", "bearings", NULL};
+                                            "speeds", "bearings", "synchronous", NULL};
 static const char *const CS_SPEED_KEYS[] = {"from", "to", "step", "values", NULL};
 /* a continuation's sweep: a range walked by arclength, no list of values */
 static const char *const CONT_SWEEP_KEYS[] = {"param", "from", "to", "step", "max_points",
@@ -993,6 +993,9 @@ static void parse_cs_sweep(const json_t *doc, api_request *req, const json_t *mo
         if (!ok)
             form->points = 0;
     }
+    /* synchronous (default): the critical speeds; else the natural
+     * frequencies at rest */
+    api_get_bool(sj, "synchronous", "/sweep", 1, &req->cs_synchronous, e);
     /* the Campbell speeds at each stiffness: an axis of speed */
     const json_t *spj = api_get_object(sj, "speeds", "/sweep", 0, e);
     api_check_members(spj, "/sweep/speeds", CS_SPEED_KEYS, e);
@@ -1302,6 +1305,7 @@ static json_t *build_normalised(const api_request *req, const api_sweep_form *fo
                 put_axis(sp, "speed", &req->cs_form, req->cs_speeds, req->n_cs_speeds, &bad);
                 json_object_del(sp, "param");
             }
+            put(sw, "synchronous", json_boolean(req->cs_synchronous), &bad);
             if (put(sw, "bearings", bs, &bad) == 0)
                 for (int b = 0; b < m->n_bearings; b++)
                     if (((unsigned)req->param.index & (1u << b)) &&

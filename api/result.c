@@ -1224,6 +1224,7 @@ static void critical_map_section(builder *b, json_t *doc, const api_job *job, js
     json_t *ks = new_array(b), *bs = new_array(b), *crit = new_array(b), *modes = new_array(b),
            *sup = new_array(b), *isx = new_array(b);
     set(b, o, "stiffness", ks);   /* o owns them from here on */
+    set(b, o, "synchronous", json_boolean(job->req.cs_synchronous));
     set(b, o, "bearings", bs);
     set(b, o, "speeds", num_array(b, sp, n_sp, 1, "critical_speed_map.speeds"));
     set(b, o, "critical", crit);

@@ -227,6 +227,9 @@ typedef struct rotor_sweep_config {
     const double *speeds;         /* critical map: the speeds each point's Campbell
                                      diagram is computed at (copied) */
     int n_speeds;
+    int at_rest;                  /* critical map: each point's distinct natural
+                                     frequencies at rest instead of its critical
+                                     speeds (no gyroscopic effect) */
 } rotor_sweep_config;
 
 typedef struct rotor_sweep rotor_sweep;

@@ -385,10 +385,42 @@ static rotor_status set_speed(void *ctx, double v, rotor_point *p, rotor_error *
  * crossings kept (refined while the point's refine_evals last).  The
  * Campbell sweep is this point's own, run here speed by speed (cancel is
  * seen between speeds). */
+/* A critical speed map's point at rest (cfg.at_rest): the distinct
+ * natural frequencies of the point's model at speed 0, ascending (a pair
+ * within 1e-7 of each other, x and y on isotropic supports, counted once),
+ * as crossings. */
+static rotor_status rest_point(const rotor_sweep *sw, const rotor_point *p, rotor_point_result *r,
+                               rotor_error *err)
+{
+    int mm = sw->cfg.max_modes, nm = 0;
+    rotor_system *sys = NULL;
+    rotor_campbell_mode *modes = malloc(sizeof *modes * (size_t)mm);
+    r->critical = malloc(sizeof *r->critical * (size_t)mm);
+    rotor_status st = modes && r->critical ? rotor_system_create(&p->model, &sys, err)
+                                           : rotor_fail(err, ROTOR_ENOMEM, "rotor_sweep_run_task",
+                                                        "out of memory");
+    if (st == ROTOR_OK)
+        st = rotor_campbell_point(sys, 0, &p->run.maneuver, mm, campbell_max_zeta(sw), modes,
+                                  NULL, &nm, err);
+    for (int k = 0; st == ROTOR_OK && k < nm; k++) {
+        double f = modes[k].freq;
+        if (r->n_critical > 0 && f <= r->critical[r->n_critical - 1].speed * (1 + 1e-7))
+            continue;
+        r->critical[r->n_critical++] = (rotor_crossing){.speed = f, .branch = k,
+                                                        .zeta = modes[k].zeta, .forward = 1,
+                                                        .refined = 1, .shape = -1};
+    }
+    rotor_system_free(sys);
+    free(modes);
+    return st;
+}
+
 static rotor_status critical_point(const rotor_sweep *sw, const rotor_point *p,
                                    rotor_point_result *r, const volatile int *cancel,
                                    rotor_error *err)
 {
+    if (sw->cfg.at_rest)
+        return rest_point(sw, p, r, err);
     rotor_sweep_config cc = {
         .analysis = ROTOR_ANALYSIS_CAMPBELL,
         .max_modes = sw->cfg.max_modes,

@@ -291,6 +291,7 @@ function requestFromForm() {
   if (analysis === 'critical_speed_map') {
     req.sweep = { from: num('csm.from'), to: num('csm.to'), points: num('csm.points'),
       speeds: { from: 0, to: num('csm.speeds_to'), step: num('csm.speeds_step') } };
+    if (!field('csm.synchronous').checked) req.sweep.synchronous = false;
     for (const o of [req.sweep, req.sweep.speeds]) for (const k of Object.keys(o)) if (o[k] === undefined) delete o[k];
   } else if (analysis === 'regime_map') {
     req.sweep = {
@@ -1399,7 +1400,7 @@ function criticalMapChart(r) {
   const top = c.speeds.length ? Math.max(...c.speeds) : 1;
   return chart('critical_speed_map', {
     title: 'Undamped critical speed map: ' + conditions(r), xlabel: 'support stiffness k (N/m)',
-    ylabel: 'critical speed (rad/s)', series, logX: true, logY: true,
+    ylabel: c.synchronous === false ? 'natural frequency at rest (rad/s)' : 'critical speed (rad/s)', series, logX: true, logY: true,
     xrange: ks.length > 1 ? [Math.min(...ks), Math.max(...ks)] : undefined,
     yrange: crit.length ? [0.8 * Math.min(...crit), top] : undefined,
     markers: (c.intersections || []).map(x => ({ x: x.stiffness, y: x.speed, label: fmt(x.speed) })),

@@ -292,6 +292,11 @@ async function main() {
     const m1 = csmDoc.intersections.filter(x => x.mode === 0).map(x => x.speed);
     check('the summary says where the first mode meets the bearings (the critical speeds they predict)',
       csmSummary.includes(`mode 1 meets the bearings at ${four(Math.min(...m1))}…${four(Math.max(...m1))} rad/s`), csmSummary);
+    await page.uncheck('input[name="csm.synchronous"]');
+    const restReq = JSON.parse(await page.textContent('#request-json'));
+    check('unchecked, the map asks for the natural frequencies at rest', restReq.sweep.synchronous === false,
+      JSON.stringify(restReq.sweep));
+    await page.check('input[name="csm.synchronous"]');
     const csmCsv = await page.$$eval('#csv-table option', os => os.map(o => o.value).join(' '));
     check('its CSV tables: critical_speed_map, failures, support_intersections',
       csmCsv === 'critical_speed_map failures support_intersections', csmCsv);

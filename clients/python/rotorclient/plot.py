@@ -734,7 +734,8 @@ def critical_speed_map(result, figsize=(9, 6)):
     if speeds and crit:
         ax.set_ylim(0.8 * min(crit), max(speeds))
     ax.set_xlabel("support stiffness k (N/m)")
-    ax.set_ylabel("critical speed (rad/s)")
+    ax.set_ylabel("critical speed (rad/s)" if c.get("synchronous", True) else
+                  "natural frequency at rest (rad/s)")
     ax.grid(alpha=0.3, which="both")
     _legend_outside(ax)
     ax.set_title("Undamped critical speed map: " + title(r), fontsize="medium")
