@@ -221,14 +221,14 @@ double system_disk_ratio(const rotor_system *sys, int d);
 
 /* ---- unbalance response (core/unbalance.c) --------------------------------- */
 
-/* One speed of an unbalance-response sweep: the phasors of run's output
- * nodes for every excitation line (rotor_unbalance_ratios) into r (its
- * phasors allocated here, freed with the result). */
 /* A frequency response point: the phasors of the output nodes (x, y) to
  * a unit force at run->input_dof at frequency run->excitation, the system
  * linearised at run->speed (one line, r->phasors). */
 rotor_status frequency_point(const rotor_system *sys, const rotor_run *run,
                              rotor_point_result *r, rotor_error *err);
+/* One speed of an unbalance-response sweep: the phasors of run's output
+ * nodes for every excitation line (rotor_unbalance_ratios) into r (its
+ * phasors allocated here, freed with the result). */
 rotor_status unbalance_point(const rotor_system *sys, const rotor_run *run,
                              rotor_point_result *r, rotor_error *err);
 

@@ -380,11 +380,6 @@ static rotor_status set_speed(void *ctx, double v, rotor_point *p, rotor_error *
     return ROTOR_OK;
 }
 
-/* A critical speed map's point: the Campbell diagram of the point's model
- * (its supports set by apply) over cfg.speeds, tracked, its forward 1x
- * crossings kept (refined while the point's refine_evals last).  The
- * Campbell sweep is this point's own, run here speed by speed (cancel is
- * seen between speeds). */
 /* A critical speed map's point at rest (cfg.at_rest): the distinct
  * natural frequencies of the point's model at speed 0, ascending (a pair
  * within 1e-7 of each other, x and y on isotropic supports, counted once),
@@ -415,6 +410,11 @@ static rotor_status rest_point(const rotor_sweep *sw, const rotor_point *p, roto
     return st;
 }
 
+/* A critical speed map's point: the Campbell diagram of the point's model
+ * (its supports set by apply) over cfg.speeds, tracked, its forward 1x
+ * crossings kept (refined while the point's refine_evals last).  The
+ * Campbell sweep is this point's own, run here speed by speed (cancel is
+ * seen between speeds). */
 static rotor_status critical_point(const rotor_sweep *sw, const rotor_point *p,
                                    rotor_point_result *r, const volatile int *cancel,
                                    rotor_error *err)
