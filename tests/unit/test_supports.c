@@ -924,6 +924,45 @@ static void test_model_check_supports(void **state)
     assert_string_equal(err.field, "bearings.bearing1.ring.sfd");
 }
 
+/* The critical speed map's model (rotor_model_support): the swept bearings
+ * become undamped isotropic springs between the same bodies, everything
+ * else loses its damping, a damper left as it is is refused. */
+static void test_model_support_makes_undamped_springs(void **state)
+{
+    (void)state;
+    rotor_model m;
+    rotor_error err;
+    paper_on_sfds(&m, ROTOR_CAVITATION_PI);
+    add_casing(&m, "casing", 10, 1e7, 500);
+    assert_int_equal(rotor_model_support(&m, 3e7, 0x3u, &err), ROTOR_OK);
+    for (int b = 0; b < 2; b++) {
+        const rotor_bearing *g = &m.bearings[b];
+        assert_int_equal(g->type, ROTOR_BEARING_LINEAR);
+        assert_true(g->kxx == 3e7 && g->kyy == 3e7 && g->kxy == 0 && g->kyx == 0);
+        assert_true(g->cxx == 0 && g->cyy == 0 && g->cxy == 0 && g->cyx == 0);
+        assert_true(g->ring_m == 0 && !g->sfd.on && g->n_table == 0 && g->outer_shaft < 0);
+    }
+    assert_true(m.casings[0].cx == 0 && m.casings[0].cy == 0 && m.casings[0].kx == 1e7);
+    assert_true(m.damping == ROTOR_DAMPING_ALPHA_BETA && m.alpha == 0 && m.beta == 0);
+    assert_int_equal(rotor_model_check(&m, &err), ROTOR_OK);
+    /* a damper left as it is: refused, naming its bearing */
+    paper_on_sfds(&m, ROTOR_CAVITATION_PI);
+    assert_int_equal(rotor_model_support(&m, 3e7, 0x1u, &err), ROTOR_EINVAL);
+    assert_non_null(strstr(err.msg, "bearing2"));
+    /* a ball bearing left as it is keeps its contacts and ring, undamped */
+    rotor_model_paper(&m);
+    double ring_k = m.bearings[1].ring_k;
+    assert_int_equal(rotor_model_support(&m, 1e8, 0x1u, &err), ROTOR_OK);
+    assert_int_equal(m.bearings[0].type, ROTOR_BEARING_LINEAR);
+    assert_int_equal(m.bearings[1].type, ROTOR_BEARING_BALL);
+    assert_true(m.bearings[1].ring_c == 0 && m.bearings[1].ring_k == ring_k &&
+                m.bearings[1].Kb > 0);
+    /* no stiffness, or a bearing that is not there */
+    rotor_model_paper(&m);
+    assert_int_equal(rotor_model_support(&m, 0, 0x1u, &err), ROTOR_EINVAL);
+    assert_int_equal(rotor_model_support(&m, 1e8, 0x4u, &err), ROTOR_EINVAL);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -941,6 +980,7 @@ int main(void)
         cmocka_unit_test(test_stiff_casing_is_rigid_stator),
         cmocka_unit_test(test_banded_with_casing_and_sfd_equals_dense),
         cmocka_unit_test(test_model_check_supports),
+        cmocka_unit_test(test_model_support_makes_undamped_springs),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
