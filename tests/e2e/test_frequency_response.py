@@ -10,7 +10,8 @@ Checked through build/rotor run:
 - superposition against the unbalance response (another code path, its own
   force builder): the paper rotor's unbalance phasors at W are
   sum m e W^2 e^{i phi} (H_x - i H_y) of the frequency responses at speed W
-  and frequency W to forces at each unbalanced disk;
+  and frequency W to forces at each unbalanced disk; on the twin-spool rig
+  each excitation line (1x, 1.3x) at its own frequency;
 - reciprocity (Maxwell-Betti): at rest the transfer from disk1.x to
   disk2.y equals the one from disk2.y to disk1.x; spinning, the gyroscopic
   term breaks it;
@@ -95,6 +96,42 @@ def test_superposition_is_the_unbalance_response():
           "frequency responses to forces at its unbalanced disks, largest relative difference "
           "%.1e" % (W, worst))
     check(worst <= 1e-10, (got, want))
+
+
+def test_superposition_on_two_spools():
+    """The twin-spool rig at W: each excitation line of its unbalance
+    response (1x from the LP disks, 1.3x from the HP disks, at their own
+    frequencies ratio x W) is the superposition of frequency responses at
+    speed W and frequency ratio x W to forces at that line's disks: both
+    spools' gyroscopic terms at their own speeds, two code paths."""
+    W = 600.0
+    nodes = ["disk1", "disk3", "hp.node2"]
+    ub = rotor_result({"analysis": "unbalance_response", "preset": "twin-spool",
+                       "sweep": {"values": [W]}, "output": {"nodes": nodes}})
+    model = ub["request"]["model"]
+    worst, lines = 0.0, 0
+    for ln in ub["unbalance_response"]["lines"]:
+        w = ln["ratio"] * W
+        got = {n: [0j, 0j] for n in nodes}
+        for name, d in model["disks"].items():
+            ratio = model["shafts"][d["shaft"]].get("speed_ratio", 1)
+            u = d["m"] * d["e"] * w * w * cmath.exp(1j * d.get("phase", 0))
+            if ratio != ln["ratio"] or not u:
+                continue
+            for comp, f in (("x", u), ("y", -1j * u)):
+                fr = frf({"preset": "twin-spool", "speed": W,
+                          "sweep": {"values": [w], "input": "%s.%s" % (name, comp)},
+                          "output": {"nodes": nodes}})
+                for nd in fr["nodes"]:
+                    got[nd["node"]][0] += f * phasor(nd, "x", 0)
+                    got[nd["node"]][1] += f * phasor(nd, "y", 0)
+        for e in ln["nodes"]:
+            want = (phasor(e, "x", 0), phasor(e, "y", 0))
+            worst = max(worst, max(abs(g / v - 1) for g, v in zip(got[e["node"]], want)))
+        lines += 1
+    print("measured: twin-spool at %g rad/s, lines 1x and 1.3x: the unbalance response against "
+          "the superposed frequency responses, largest relative difference %.1e" % (W, worst))
+    check(lines == 2 and worst <= 1e-10, (lines, worst))
 
 
 def ross_rotor3():
