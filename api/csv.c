@@ -585,26 +585,23 @@ static table_status table_campbell_crossings(FILE *f, const json_t *doc)
     return TABLE_OK;
 }
 
-/* critical_speed_map: index, k [N/m], mode, speed [rad/s], whirl_index,
- * refined, problem.  One row per critical speed of each stiffness (mode:
- * its rank by speed); a failed stiffness, or one without a critical speed
- * in the speeds, has one row with empty mode and speed (and, when it
- * failed, the problem's detail). */
-static table_status table_critical_map(FILE *f, const json_t *doc)
+/* critical_speed_map: line, index, k [N/m], mode, speed [rad/s],
+ * whirl_index, refined, problem.  One row per critical speed of each
+ * stiffness (mode: its rank by speed), the 1x line's first, then each
+ * other spool's line (critical_speed_map.lines); on the 1x line a failed
+ * stiffness, or one without a critical speed in the speeds, has one row
+ * with empty mode and speed (and, when it failed, the problem's detail). */
+static void critical_rows(FILE *f, const json_t *c, const char *label, const json_t *crit,
+                          int empty_rows)
 {
-    const json_t *c = json_object_get(doc, "critical_speed_map");
-    if (!json_is_object(c))
-        return TABLE_ABSENT;
-    if (!f)
-        return TABLE_OK;
     static const char *const cols[] = {"speed", "whirl_index", "refined"};
-    fputs("index,k [N/m],mode,speed [rad/s],whirl_index,refined,problem\n", f);
-    const json_t *ks = array_member(c, "stiffness"), *crit = array_member(c, "critical");
+    const json_t *ks = array_member(c, "stiffness");
     for (size_t i = 0; i < json_array_size(ks); i++) {
         const json_t *row = json_array_get(crit, i);
         size_t n = json_is_array(row) ? json_array_size(row) : 0;
-        for (size_t k = 0; k < (n ? n : 1); k++) {
-            fprintf(f, "%zu,", i);
+        for (size_t k = 0; k < (n ? n : (size_t)empty_rows); k++) {
+            put_text(f, label);
+            fprintf(f, ",%zu,", i);
             put_json(f, json_array_get(ks, i));
             sep(f);
             if (n) {
@@ -619,6 +616,21 @@ static table_status table_critical_map(FILE *f, const json_t *doc)
             eol(f);
         }
     }
+}
+
+static table_status table_critical_map(FILE *f, const json_t *doc)
+{
+    const json_t *c = json_object_get(doc, "critical_speed_map");
+    if (!json_is_object(c))
+        return TABLE_ABSENT;
+    if (!f)
+        return TABLE_OK;
+    fputs("line,index,k [N/m],mode,speed [rad/s],whirl_index,refined,problem\n", f);
+    critical_rows(f, c, "1x", array_member(c, "critical"), 1);
+    size_t l;
+    const json_t *ln;
+    json_array_foreach(array_member(c, "lines"), l, ln)
+        critical_rows(f, c, str_member(ln, "label"), array_member(ln, "critical"), 0);
     return TABLE_OK;
 }
 

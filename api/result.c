@@ -1209,6 +1209,59 @@ static void put_intersections(builder *b, json_t *arr, const rotor_support_cross
     }
 }
 
+/* A two-spool map's other excitation lines (docs/api.md): per line its
+ * ratio, label, sense and, per stiffness, its critical speeds (crossings
+ * whirling in the line's sense); left out for one shaft. */
+static void critical_lines(builder *b, json_t *o, const rotor_sweep *sw, const rotor_model *md)
+{
+    int n = rotor_sweep_count(sw), first = -1;
+    for (int i = 0; i < n && first < 0; i++)
+        if (rotor_sweep_result(sw, i)->status == ROTOR_OK)
+            first = i;
+    const rotor_point_result *f = first >= 0 ? rotor_sweep_result(sw, first) : NULL;
+    if (!f || f->n_lines == 0)
+        return;
+    json_t *lines = new_array(b);
+    set(b, o, "lines", lines);
+    for (int l = 0; lines && l < f->n_lines && !b->bad; l++) {
+        json_t *lo = new_object(b), *sh = new_array(b), *crit = new_array(b);
+        append(b, lines, lo);
+        if (!lo || !sh || !crit) {
+            json_decref(sh);
+            json_decref(crit);
+            break;
+        }
+        char label[32];
+        double ratio = f->line_ratio[l];
+        snprintf(label, sizeof label, "%gx", fabs(ratio));
+        set(b, lo, "ratio", num(b, ratio, "critical_speed_map.lines"));
+        set(b, lo, "label", json_string(label));
+        set(b, lo, "sense", json_string(ratio > 0 ? "forward" : "backward"));
+        for (int s = 0; s < md->n_shafts; s++)
+            if (md->shafts[s].speed_ratio == ratio)
+                append(b, sh, json_string(md->shafts[s].name));
+        set(b, lo, "shafts", sh);
+        set(b, lo, "critical", crit);
+        for (int i = 0; i < n; i++) {
+            const rotor_point_result *r = rotor_sweep_result(sw, i);
+            json_t *row = new_array(b);
+            append(b, crit, row);
+            for (int k = 0; row && r->status == ROTOR_OK && k < r->n_other; k++) {
+                const rotor_crossing *x = &r->other[k];
+                if (x->line != l)
+                    continue;
+                json_t *xo = new_object(b);
+                append(b, row, xo);
+                if (!xo)
+                    break;
+                set(b, xo, "speed", num(b, x->speed, "critical_speed_map.lines"));
+                set(b, xo, "whirl_index", num(b, x->whirl, "critical_speed_map.lines"));
+                set(b, xo, "refined", json_boolean(x->refined));
+            }
+        }
+    }
+}
+
 static void critical_map_section(builder *b, json_t *doc, const api_job *job, json_t *failures)
 {
     const rotor_sweep *sw = job->sweep;
@@ -1233,6 +1286,7 @@ static void critical_map_section(builder *b, json_t *doc, const api_job *job, js
     set(b, o, "intersections", isx);
     if (b->bad)
         return;
+    critical_lines(b, o, sw, md);
     for (int g = 0; g < md->n_bearings; g++)
         if (mask & (1u << g))
             append(b, bs, json_string(md->bearings[g].name));

@@ -191,9 +191,13 @@ typedef struct rotor_point_result {
     int n_lines, n_nodes;
     double line_ratio[ROTOR_MAX_SHAFTS];
     double *phasors;              /* n_lines x n_nodes x {x re, x im, y re, y im} */
-    /* critical map: the forward crossings of the 1x line, by speed */
+    /* critical map: the forward crossings of the 1x line, by speed; the
+     * other spools' lines (n_lines, line_ratio) and their crossings in the
+     * line's sense (other, each with its line) */
     int n_critical;
     struct rotor_crossing *critical;
+    int n_other;
+    struct rotor_crossing *other;
     /* Lyapunov exponents (cfg.lyapunov > 0; docs/model.md s13): the
      * label above then follows lambda1 and the heuristic one is kept */
     int n_lyapunov;
@@ -330,6 +334,8 @@ typedef struct rotor_crossing {
                            (rotor_campbell_track); 0: interpolated linearly */
     int shape;          /* the mode shape there: row of rotor_campbell.shapes
                            (-1: none) */
+    int line;           /* a critical map's other line: its index in the
+                           point's line_ratio (0 elsewhere) */
 } rotor_crossing;
 
 typedef struct rotor_campbell {

@@ -301,6 +301,7 @@ static int find_crossings(rotor_campbell *c, refiner *rf, double ratio, rotor_cr
             rotor_crossing *x = &(*out)[(*n)++];
             x->speed = c->speeds[s] + u * (c->speeds[s + 1] - c->speeds[s]);
             x->branch = b;
+            x->line = 0;
             x->whirl = w0 + u * (w1 - w0);
             x->zeta = z0 + u * (z1 - z0);
             x->forward = c->forward[b];

@@ -36,6 +36,7 @@ static void result_free(rotor_point_result *r)
     free(r->vecs);
     free(r->phasors);
     free(r->critical);
+    free(r->other);
 }
 
 void rotor_sweep_free(rotor_sweep *sw)
@@ -449,6 +450,28 @@ static rotor_status critical_point(const rotor_sweep *sw, const rotor_point *p,
                 r->critical[r->n_critical] = c.crossings[k];
                 r->critical[r->n_critical++].shape = -1;
             }
+        /* the other spools' lines: their crossings whirling in the line's
+         * sense (forward for a positive ratio) */
+        int no = 0;
+        for (int l = 0; l < c.n_lines; l++)
+            no += c.lines[l].ratio != 1 ? c.lines[l].n_crossings : 0;
+        r->other = malloc(sizeof *r->other * (size_t)(no > 0 ? no : 1));
+        if (!r->other && st == ROTOR_OK)
+            st = rotor_fail(err, ROTOR_ENOMEM, "rotor_sweep_run_task", "out of memory");
+        for (int l = 0; r->other && l < c.n_lines; l++) {
+            const struct rotor_campbell_line *ln = &c.lines[l];
+            if (ln->ratio == 1 || r->n_lines >= ROTOR_MAX_SHAFTS)
+                continue;
+            int li = r->n_lines++;
+            r->line_ratio[li] = ln->ratio;
+            for (int k = 0; k < ln->n_crossings; k++)
+                if (ln->crossings[k].forward == (ln->ratio > 0)) {
+                    rotor_crossing x = ln->crossings[k];
+                    x.shape = -1;
+                    x.line = li;
+                    r->other[r->n_other++] = x;
+                }
+        }
         /* a speed of the diagram that failed fails the point: its crossings
          * could be missing */
         for (int s = 0; st == ROTOR_OK && s < sw->cfg.n_speeds; s++) {

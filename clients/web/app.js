@@ -1390,13 +1390,22 @@ function criticalMapChart(r) {
   const c = r.critical_speed_map, ks = c.stiffness;
   const series = (c.modes || []).map((m, j) => ({ label: `mode ${j + 1}`, x: ks,
     y: m.speed.map(v => (v === null ? NaN : v)), group: `mode-${j}`, width: 1.6 }));
+  // another spool's line (two spools): its j-th critical speed, dashed
+  for (const ln of c.lines || []) {
+    const top = Math.max(0, ...ln.critical.map(row => row.length));
+    for (let j = 0; j < top; j++) {
+      series.push({ label: `mode ${j + 1} (${ln.label})`, x: ks, y: ln.critical.map(row => (j < row.length ? row[j].speed : NaN)),
+        colour: PALETTE[j % PALETTE.length], dash: '5 3', group: `line-${ln.label}-${j}`, width: 1.2 });
+    }
+  }
   for (const sp of c.support || []) {
     for (const [key, dash] of [['kxx', 'none'], ['kyy', '5 3']]) {
       if (sp[key]) series.push({ label: `${sp.bearing} ${key}`, x: sp[key], y: c.speeds, colour: '#777777', dash,
         width: 1, group: `support-${sp.bearing}-${key}` });
     }
   }
-  const crit = (c.modes || []).flatMap(m => m.speed).filter(v => v > 0);
+  const crit = (c.modes || []).flatMap(m => m.speed).concat((c.lines || []).flatMap(ln => ln.critical.flat().map(x => x.speed)))
+    .filter(v => v > 0);
   const top = c.speeds.length ? Math.max(...c.speeds) : 1;
   return chart('critical_speed_map', {
     title: 'Undamped critical speed map: ' + conditions(r), xlabel: 'support stiffness k (N/m)',

@@ -215,6 +215,35 @@ def test_each_stiffness_is_the_campbell_of_its_model():
           "diagram's forward crossings of the paper rotor on those springs, undamped")
 
 
+def test_two_spools_each_line_is_the_campbell_one():
+    """The twin-spool rig: besides the 1x line, the map lists the HP spool's
+    line (1.3x: where a mode whirling forward meets 1.3 x speed), each
+    stiffness's bitwise those of a campbell request on the rig with its six
+    bearings to ground as those undamped springs (the inter-shaft bearing
+    left as it is)."""
+    ks, sp = [3e7, 3e8], {"from": 0, "to": 2000, "step": 50}
+    cm = rotor_result({"analysis": "critical_speed_map", "preset": "twin-spool",
+                       "sweep": {"values": ks, "speeds": sp}})["critical_speed_map"]
+    check(cm["bearings"] == ["bearing%d" % i for i in range(1, 7)], cm["bearings"])
+    lines = cm.get("lines") or []
+    check([(l["label"], l["shafts"], l["sense"]) for l in lines] == [("1.3x", ["hp"], "forward")],
+          lines)
+    for i, k in enumerate(ks):
+        spring = {"type": "linear", "kxx": k, "kyy": k, "kxy": 0, "kyx": 0, "cxx": 0, "cyy": 0,
+                  "cxy": 0, "cyx": 0}
+        mdl = {"bearings": {"bearing%d" % b: spring for b in range(1, 7)},
+               "damping": {"alpha": 0, "beta": 0}}
+        cam = rotor_result({"analysis": "campbell", "preset": "twin-spool", "model": mdl,
+                            "sweep": dict(sp, param="speed")})["campbell"]
+        by = {ln["label"]: ln["critical_speeds"] for ln in cam["lines"]}
+        check([x["speed"] for x in cm["critical"][i]] == by["1x"], (k, cm["critical"][i], by))
+        check([x["speed"] for x in lines[0]["critical"][i]] == by["1.3x"] and by["1.3x"],
+              (k, lines[0]["critical"][i], by))
+    print("measured: twin-spool map at 3e7 and 3e8 N/m: the 1x and 1.3x lines' critical speeds "
+          "bitwise the Campbell diagram's of the rig on those springs (%d and %d at 3e7)"
+          % (len(cm["critical"][0]), len(lines[0]["critical"][0])))
+
+
 def test_constant_supports_meet_at_their_critical_speeds():
     k0 = 2.5e7
     mdl = ross_model(6, 0.25, {"d1": disk(0.28, 3), "d2": disk(0.35, 5)})
@@ -335,11 +364,12 @@ def test_csv_tables_are_the_document():
             out[t] = p.stdout.strip().split("\n")
     cm = rotor_result(req)["critical_speed_map"]
     rows = out["critical_speed_map"]
-    check(rows[0] == "index,k [N/m],mode,speed [rad/s],whirl_index,refined,problem", rows[0])
-    want = [(i, k, j, x["speed"]) for i, (k, row) in enumerate(zip(cm["stiffness"],
-                                                                   cm["critical"]))
+    check(rows[0] == "line,index,k [N/m],mode,speed [rad/s],whirl_index,refined,problem",
+          rows[0])
+    want = [("1x", i, k, j, x["speed"]) for i, (k, row) in enumerate(zip(cm["stiffness"],
+                                                                         cm["critical"]))
             for j, x in enumerate(row)]
-    got = [(int(f[0]), float(f[1]), int(f[2]), float(f[3])) for f in
+    got = [(f[0], int(f[1]), float(f[2]), int(f[3]), float(f[4])) for f in
            (r.split(",") for r in rows[1:])]
     check(got == want, (got, want))
     rows = out["support_intersections"]

@@ -76,6 +76,8 @@ EXPONENTS = dict(RESPONSE, output={"lyapunov": 2})
 BIF_EXPONENTS = {"analysis": "bifurcation", "output": {"lyapunov": 2}, "solver": FAST,
                  "sweep": {"param": "speed", "from": 1000, "to": 1200, "step": 100}}
 CRITICAL_MAP = {"analysis": "critical_speed_map", "sweep": {"points": 11}}
+TWIN_MAP = {"analysis": "critical_speed_map", "preset": "twin-spool",
+            "sweep": {"values": [1e7, 1e8], "speeds": {"from": 0, "to": 1500, "step": 100}}}
 FREQUENCY = {"analysis": "frequency_response", "speed": 1000,
              "sweep": {"from": 0, "to": 2000, "step": 50, "input": "disk1.x"},
              "output": {"nodes": ["disk1", "disk2"]}}
@@ -473,6 +475,13 @@ def test_critical_speed_map_plot():
               x)
     check(len(c["intersections"]) >= 4, c["intersections"])
     check(legend_outside(fig, fig.axes[0]), "critical speed map legend inside")
+    # two spools: the HP line's critical speeds dashed, per rank
+    tw = result("TWIN_MAP")
+    ln = tw["critical_speed_map"]["lines"][0]
+    fig2 = plot.critical_speed_map(tw)
+    (curve,) = by_gid(fig2, "csm-line-1.3x-0")
+    check(list(curve.get_ydata()) == [row[0]["speed"] for row in ln["critical"]] and
+          curve.get_linestyle() == "--", curve.get_ydata())
     paths = plot.plot_result(r, os.path.join(D.tmp.name, "csm"), stem="m", formats=("png", "pdf"))
     check(sorted(os.path.basename(p) for p in paths) ==
           ["m-critical_speed_map.pdf", "m-critical_speed_map.png"], paths)

@@ -712,6 +712,14 @@ def critical_speed_map(result, figsize=(9, 6)):
         sp = [math.nan if v is None else v for v in m["speed"]]
         ax.plot(ks, sp, "-", marker="o", ms=2.5, lw=1.3, color="C%d" % (j % 10),
                 label="mode %d" % (j + 1), gid="csm-mode-%d" % j)
+    # another spool's line (two spools): its j-th critical speed, dashed
+    for li, ln in enumerate(c.get("lines") or []):
+        crit = ln.get("critical") or []
+        for j in range(max((len(row) for row in crit), default=0)):
+            sp = [row[j]["speed"] if j < len(row) else math.nan for row in crit]
+            ax.plot(ks, sp, LINE_STYLES[(li + 1) % len(LINE_STYLES)], lw=1.1,
+                    color="C%d" % (j % 10), label="mode %d (%s)" % (j + 1, ln.get("label")),
+                    gid="csm-line-%s-%d" % (ln.get("label"), j))
     speeds = c.get("speeds") or []
     for i, s in enumerate(c.get("support") or []):
         for key, style in (("kxx", "-"), ("kyy", "--")):
@@ -730,7 +738,9 @@ def critical_speed_map(result, figsize=(9, 6)):
     ax.set_yscale("log")
     if ks:
         ax.set_xlim(min(ks), max(ks))
-    crit = [v for m in c.get("modes") or [] for v in m["speed"] if v]
+    crit = [v for m in c.get("modes") or [] for v in m["speed"] if v] + [
+        x["speed"] for ln in c.get("lines") or [] for row in ln.get("critical") or []
+        for x in row]
     if speeds and crit:
         ax.set_ylim(0.8 * min(crit), max(speeds))
     ax.set_xlabel("support stiffness k (N/m)")

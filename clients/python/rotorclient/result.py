@@ -411,15 +411,18 @@ class Result(dict):
         if not isinstance(c, dict):
             return None
         rows = []
-        for i, (k, row) in enumerate(zip(c.get("stiffness") or [], c.get("critical") or [])):
-            if row:
-                rows.extend((i, k, j, x.get("speed"), x.get("whirl_index"), x.get("refined"),
-                             None) for j, x in enumerate(row))
-            else:
-                fl = self._failure(i)
-                rows.append((i, k, None, None, None, None,
-                             (fl.get("problem") or {}).get("detail") if fl else None))
-        return ["index", "k [N/m]", "mode", "speed [rad/s]", "whirl_index", "refined",
+        lines = [("1x", c.get("critical") or [], True)] + [
+            (ln.get("label"), ln.get("critical") or [], False) for ln in c.get("lines") or []]
+        for label, crit, empty in lines:
+            for i, (k, row) in enumerate(zip(c.get("stiffness") or [], crit)):
+                if row:
+                    rows.extend((label, i, k, j, x.get("speed"), x.get("whirl_index"),
+                                 x.get("refined"), None) for j, x in enumerate(row))
+                elif empty:
+                    fl = self._failure(i)
+                    rows.append((label, i, k, None, None, None, None,
+                                 (fl.get("problem") or {}).get("detail") if fl else None))
+        return ["line", "index", "k [N/m]", "mode", "speed [rad/s]", "whirl_index", "refined",
                 "problem"], rows
 
     def _rows_frequency_response(self):
