@@ -1209,6 +1209,20 @@ static void put_intersections(builder *b, json_t *arr, const rotor_support_cross
     }
 }
 
+/* An excitation line's ratio and label ("1.3x") into lo, and the names of
+ * the shafts turning at that ratio into sh. */
+static void line_head(builder *b, json_t *lo, json_t *sh, const rotor_model *md, double ratio,
+                      const char *where)
+{
+    char label[32];
+    snprintf(label, sizeof label, "%gx", fabs(ratio));
+    set(b, lo, "ratio", num(b, ratio, where));
+    set(b, lo, "label", json_string(label));
+    for (int s = 0; s < md->n_shafts; s++)
+        if (md->shafts[s].speed_ratio == ratio)
+            append(b, sh, json_string(md->shafts[s].name));
+}
+
 /* A two-spool map's other excitation lines (docs/api.md): per line its
  * ratio, label, sense and, per stiffness, its critical speeds (crossings
  * whirling in the line's sense); left out for one shaft. */
@@ -1231,15 +1245,9 @@ static void critical_lines(builder *b, json_t *o, const rotor_sweep *sw, const r
             json_decref(crit);
             break;
         }
-        char label[32];
         double ratio = f->line_ratio[l];
-        snprintf(label, sizeof label, "%gx", fabs(ratio));
-        set(b, lo, "ratio", num(b, ratio, "critical_speed_map.lines"));
-        set(b, lo, "label", json_string(label));
+        line_head(b, lo, sh, md, ratio, "critical_speed_map.lines");
         set(b, lo, "sense", json_string(ratio > 0 ? "forward" : "backward"));
-        for (int s = 0; s < md->n_shafts; s++)
-            if (md->shafts[s].speed_ratio == ratio)
-                append(b, sh, json_string(md->shafts[s].name));
         set(b, lo, "shafts", sh);
         set(b, lo, "critical", crit);
         for (int i = 0; i < n; i++) {
@@ -1333,6 +1341,9 @@ static void critical_map_section(builder *b, json_t *doc, const api_job *job, js
         b->bad = 1;
         goto out;
     }
+    /* the tables are read at each speed into this copy (rotor_model_at_speed
+     * sets every tabulated coefficient afresh: one copy serves them all) */
+    *at = job->req.base.model;
     for (int g = 0; g < md->n_bearings; g++) {
         if (!(mask & (1u << g)))
             continue;
@@ -1345,7 +1356,6 @@ static void critical_map_section(builder *b, json_t *doc, const api_job *job, js
             double *k = K + (size_t)n_curves * n_sp;
             int ok = 1;
             for (int s = 0; s < n_sp; s++) {
-                *at = job->req.base.model;
                 k[s] = support_stiffness(sys, at, g, dir, sp[s]);
                 ok &= k[s] > 0;
             }
@@ -1446,13 +1456,7 @@ static void unbalance_section(builder *b, json_t *doc, const api_job *job, json_
             json_decref(nodes);
             break;
         }
-        char label[32];
-        snprintf(label, sizeof label, "%gx", fabs(ratios[l]));
-        set(b, lo, "ratio", num(b, ratios[l], "unbalance_response.lines"));
-        set(b, lo, "label", json_string(label));
-        for (int s = 0; s < md->n_shafts; s++)
-            if (md->shafts[s].speed_ratio == ratios[l])
-                append(b, sh, json_string(md->shafts[s].name));
+        line_head(b, lo, sh, md, ratios[l], "unbalance_response.lines");
         set(b, lo, "shafts", sh);
         set(b, lo, "nodes", nodes);
         for (int k = 0; k < nn && !b->bad; k++) {
