@@ -108,8 +108,9 @@ static int builds_per_point(const api_request *req)
                   (map && req->param_y.kind == API_PARAM_SPEED)));
 }
 
-/* The crossings' root finds run after the sweep, in one piece that cannot
- * be cancelled: they get the eigenproblems that fit in its cap. */
+/* The crossings' root finds, then the stability thresholds', run after the
+ * sweep, in one piece that cannot be cancelled: they share the
+ * eigenproblems that fit in its cap. */
 /* A trial speed's system build, where bearing tables change the model with
  * speed (0 otherwise). */
 static double trial_build_s(const api_request *req, double dof)

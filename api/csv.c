@@ -591,6 +591,29 @@ static table_status table_campbell_crossings(FILE *f, const json_t *doc)
     return TABLE_OK;
 }
 
+/* campbell_thresholds: threshold, speed [rad/s], mode, freq [rad/s],
+ * whirl, whirl_index, onset, refined.  One row per stability threshold
+ * (campbell.stability_thresholds). */
+static table_status table_campbell_thresholds(FILE *f, const json_t *doc)
+{
+    const json_t *c = json_object_get(doc, "campbell");
+    if (!json_is_object(c))
+        return TABLE_ABSENT;
+    if (!f)
+        return TABLE_OK;
+    static const char *const cols[] = {"speed", "mode", "freq", "whirl", "whirl_index",
+                                       "onset", "refined"};
+    fputs("threshold,speed [rad/s],mode,freq [rad/s],whirl,whirl_index,onset,refined\n", f);
+    const json_t *x;
+    size_t i;
+    json_array_foreach(array_member(c, "stability_thresholds"), i, x) {
+        fprintf(f, "%zu", i);
+        put_members(f, x, cols, sizeof cols / sizeof cols[0]);
+        eol(f);
+    }
+    return TABLE_OK;
+}
+
 /* critical_speed_map: line, index, k [N/m], mode, speed [rad/s],
  * whirl_index, refined, problem.  One row per critical speed of each
  * stiffness (mode: its rank by speed), the 1x line's first, then each
@@ -1100,6 +1123,7 @@ static const struct {
     {"lyapunov", table_lyapunov}, {"unbalance_response", table_unbalance},
     {"unbalance_peaks", table_unbalance_peaks}, {"campbell_shapes", table_campbell_shapes},
     {"campbell_crossings", table_campbell_crossings},
+    {"campbell_thresholds", table_campbell_thresholds},
     {"critical_speed_map", table_critical_map},
     {"support_intersections", table_support_intersections},
     {"frequency_response", table_frequency},

@@ -1007,8 +1007,31 @@ static void crossing_list(builder *b, json_t *arr, const rotor_crossing *cr, int
     }
 }
 
+/* The branches' stability thresholds: where a mode's damping ratio
+ * changes sign (rotor_campbell_track). */
+static json_t *threshold_list(builder *b, const rotor_campbell *c)
+{
+    json_t *arr = new_array(b);
+    for (int i = 0; arr && i < c->n_thresholds; i++) {
+        const rotor_threshold *t = &c->thresholds[i];
+        json_t *x = new_object(b);
+        append(b, arr, x);
+        if (!x)
+            break;
+        set(b, x, "speed", num(b, t->speed, "campbell.stability_thresholds"));
+        set(b, x, "mode", json_integer(t->branch));
+        set(b, x, "freq", num(b, t->freq, "campbell.stability_thresholds"));
+        set(b, x, "whirl_index", num(b, t->whirl, "campbell.stability_thresholds"));
+        set(b, x, "whirl", json_string(t->forward ? "forward" : "backward"));
+        set(b, x, "onset", json_boolean(t->unstable_above));
+        set(b, x, "refined", json_boolean(t->refined));
+    }
+    return arr;
+}
+
 /* Campbell: core tracks the branches across speeds (rotor_campbell_track:
- * eigenvector MAC), labels them and finds the 1x crossings. */
+ * eigenvector MAC), labels them and finds the 1x crossings and the
+ * stability thresholds. */
 static void campbell_section(builder *b, json_t *doc, const api_job *job, json_t *failures)
 {
     const rotor_sweep *sw = job->sweep;
@@ -1057,6 +1080,7 @@ static void campbell_section(builder *b, json_t *doc, const api_job *job, json_t
     crossing_list(b, cross, c.crossings, c.n_crossings, &c, sys, operating);
     for (int i = 0; i < c.n_critical; i++)
         append(b, crit, num(b, c.critical[i], "campbell.critical_speeds"));
+    set(b, o, "stability_thresholds", threshold_list(b, &c));
     /* one excitation line per spool (docs/model.md s12) */
     const rotor_model *md = rotor_system_model(rotor_sweep_system(sw));
     json_t *lines = new_array(b);

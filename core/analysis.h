@@ -113,7 +113,14 @@ typedef struct rotor_campbell_mode {
     double freq;        /* damped natural frequency Im(lambda) [rad/s] */
     double zeta;        /* damping ratio -Re(lambda)/|lambda| */
     double whirl;       /* sum Im(X conj(Y)) normalised to [-1, 1]; > 0 forward */
+    double zeta_floor;  /* |zeta| at or under this may be rounding: the
+                           larger of ROTOR_THRESHOLD_ZETA_FLOOR and
+                           eps rho^2 / |lambda|^2, rho the largest |lambda|
+                           of the eigenproblem (M^-1 K is formed in it) */
 } rotor_campbell_mode;
+
+/* |zeta| at or under this is no sign: an undamped mode's rounding. */
+#define ROTOR_THRESHOLD_ZETA_FLOOR 1e-9
 
 /* The damping ratio above which a Campbell root is dropped by default
  * (docs/model.md s10: the beta K term overdamps the high shaft modes). */
@@ -364,11 +371,27 @@ typedef struct rotor_crossing {
                            point's line_ratio (0 elsewhere) */
 } rotor_crossing;
 
+/* Where a branch's damping ratio changes sign: the speed at which the
+ * linearised rotor loses (or regains) its stability in that mode. */
+typedef struct rotor_threshold {
+    double speed;       /* where the branch's zeta is 0 [rad/s] */
+    int branch;
+    double freq;        /* the mode's frequency there [rad/s] */
+    double whirl;       /* its whirl indicator there */
+    int forward;        /* the branch's label */
+    int unstable_above; /* 1: zeta > 0 below, < 0 above (the onset of an
+                           instability); 0: it regains its damping */
+    int refined;        /* 1: a root find on zeta (rotor_campbell_track);
+                           0: interpolated linearly between speeds */
+} rotor_threshold;
+
+
 typedef struct rotor_campbell {
     int n_speeds, n_branches;
     double *speeds;                 /* n_speeds */
     double *freq, *zeta, *whirl;    /* n_branches x n_speeds; NAN where the
                                        branch has no mode at that speed */
+    double *zeta_floor;             /* n_branches x n_speeds: the modes' zeta_floor */
     int *forward;                   /* per branch: 1 forward, 0 backward */
     int n_crossings;
     rotor_crossing *crossings;      /* 1x crossings, sorted by speed */
@@ -380,6 +403,8 @@ typedef struct rotor_campbell {
      * at the nearer sweep speed when not refined */
     int n_shapes, cap_shapes;
     double *shapes;                 /* n_shapes x 2 dof */
+    int n_thresholds;
+    rotor_threshold *thresholds;    /* stability thresholds, sorted by speed */
     int n_lines;                    /* one excitation line per spool (s12) */
     struct rotor_campbell_line {
         double ratio;               /* the line freq = |ratio| speed; its sign is the
@@ -397,7 +422,9 @@ typedef struct rotor_campbell {
 /* Tracks the modes of a campbell sweep across speeds (eigenvector MAC,
  * greedy), labels each branch by the sign of its mean whirl indicator and
  * finds the crossings with the 1x line and with each spool's line
- * (docs/model.md s12).  Allocates: free with rotor_campbell_free. */
+ * (docs/model.md s12), then the branches' stability thresholds (where zeta
+ * changes sign between two sweep speeds, both beyond their zeta_floor;
+ * refined after the crossings while the budget lasts).  Allocates: free with rotor_campbell_free. */
 rotor_status rotor_campbell_track(const rotor_sweep *sw, rotor_campbell *out, rotor_error *err);
 void rotor_campbell_free(rotor_campbell *c);
 

@@ -4,6 +4,7 @@
 #include "core/internal.h"
 
 #include <complex.h>
+#include <float.h>
 #include <lapacke.h>
 #include <math.h>
 #include <stdlib.h>
@@ -66,6 +67,9 @@ rotor_status rotor_campbell_point(const rotor_system *sys, double speed,
                         "eigenproblem failed at %g rad/s", speed);
         goto done;
     }
+    double rho = 0;   /* the spectral radius: the scale of M^-1 K's rounding */
+    for (int j = 0; j < N; j++)
+        rho = fmax(rho, hypot(wr[j], wi[j]));
     int cnt = 0;
     for (int j = 0; j < N; j++) {
         if (!(wi[j] > 0))
@@ -85,8 +89,9 @@ rotor_status rotor_campbell_point(const rotor_system *sys, double speed,
             num += b * c - a * d;                                       /* Im(X conj Y) */
             den += 0.5 * (a * a + b * b + c * c + d * d);
         }
-        tmp[cnt].mode = (rotor_campbell_mode){.freq = wi[j], .zeta = zeta,
-                                              .whirl = den > 0 ? num / den : 0};
+        tmp[cnt].mode = (rotor_campbell_mode){
+            .freq = wi[j], .zeta = zeta, .whirl = den > 0 ? num / den : 0,
+            .zeta_floor = fmax(ROTOR_THRESHOLD_ZETA_FLOOR, DBL_EPSILON * rho * rho / (mag * mag))};
         tmp[cnt].col = j;
         cnt++;
     }
@@ -126,10 +131,12 @@ void rotor_campbell_free(rotor_campbell *c)
     free(c->speeds);
     free(c->freq);
     free(c->zeta);
+    free(c->zeta_floor);
     free(c->whirl);
     free(c->forward);
     free(c->crossings);
     free(c->critical);
+    free(c->thresholds);
     free(c->shapes);
     memset(c, 0, sizeof *c);
 }
@@ -155,8 +162,8 @@ static int crossing_cmp(const void *a, const void *b)
 }
 
 /* Refining a crossing (docs/model.md s10): the branch's frequency f(speed)
- * is smooth between two sweep speeds, so g = f - ratio x speed is driven to
- * zero by regula falsi (the Illinois variant: superlinear, never leaves the
+ * is smooth between two sweep speeds, so g = f - ratio x speed (or, for a
+ * stability threshold, g = zeta) is driven to zero by regula falsi (the Illinois variant: superlinear, never leaves the
  * bracket), each evaluation one eigenproblem at the trial speed.  The
  * branch's root there is the mode most like the eigenvector at the nearer
  * bracket end (the tracking's MAC score); a trial whose best match is
@@ -183,17 +190,30 @@ static const double *branch_vector(const refiner *rf, int b, int s)
     return rotor_sweep_result(rf->sw, s)->vecs + (size_t)k * 2 * rf->n;
 }
 
-/* Branch b's crossing x of freq = ratio x speed between sweep speeds s and
- * s + 1 by regula falsi; 1 with x's speed, whirl and zeta (the best
- * trial's) when refined. */
-static int refine_crossing(refiner *rf, int b, int s, double ratio, rotor_crossing *x_out)
+/* One trial of a root find on a branch: where, and the mode found there. */
+typedef struct root_trial {
+    double speed, freq, whirl, zeta;
+} root_trial;
+
+/* The function a root find drives to zero on branch mode m at speed x:
+ * its frequency minus the line's, ratio x speed (a crossing), or, with
+ * ratio NAN, its damping ratio (a stability threshold). */
+static double root_g(double ratio, double x, double freq, double zeta)
+{
+    return isnan(ratio) ? zeta : freq - ratio * x;
+}
+
+/* Branch b's root of root_g between sweep speeds s and s + 1 by regula
+ * falsi; 1 with the best trial in *out when refined. */
+static int refine_root(refiner *rf, int b, int s, double ratio, root_trial *out)
 {
     const rotor_campbell *c = rf->c;
     int ns = c->n_speeds;
     size_t len = 2 * (size_t)rf->n;
     double a = c->speeds[s], z = c->speeds[s + 1];
     double fa = c->freq[(size_t)b * ns + s], fz = c->freq[(size_t)b * ns + s + 1];
-    double ga = fa - ratio * a, gz = fz - ratio * z;
+    double ga = root_g(ratio, a, fa, c->zeta[(size_t)b * ns + s]);
+    double gz = root_g(ratio, z, fz, c->zeta[(size_t)b * ns + s + 1]);
     double *ref_a = rf->ref, *ref_z = rf->ref + len;
     memcpy(ref_a, branch_vector(rf, b, s), sizeof(double) * len);
     memcpy(ref_z, branch_vector(rf, b, s + 1), sizeof(double) * len);
@@ -224,15 +244,14 @@ static int refine_crossing(refiner *rf, int b, int s, double ratio, rotor_crossi
         if (k < 0 || kmac < REFINE_MIN_MAC ||
             fabs(rf->modes[k].freq - fpred) > span + 1e-9 * fabs(fpred))
             break;
-        double f = rf->modes[k].freq, g = f - ratio * x;
+        double f = rf->modes[k].freq, g = root_g(ratio, x, f, rf->modes[k].zeta);
         if (fabs(g) < best) {
             best = fabs(g);
-            x_out->speed = x;
-            x_out->whirl = rf->modes[k].whirl;
-            x_out->zeta = rf->modes[k].zeta;
+            *out = (root_trial){.speed = x, .freq = f, .whirl = rf->modes[k].whirl,
+                                .zeta = rf->modes[k].zeta};
             memcpy(rf->best, rf->vecs + (size_t)k * len, sizeof(double) * len);
         }
-        if (g == 0 || fabs(g) <= 1e-13 * fabs(f))
+        if (g == 0 || fabs(g) <= 1e-13 * (isnan(ratio) ? 1 : fabs(f)))
             break;
         if ((g > 0) == (ga > 0)) {
             a = x;
@@ -305,7 +324,13 @@ static int find_crossings(rotor_campbell *c, refiner *rf, double ratio, rotor_cr
             x->whirl = w0 + u * (w1 - w0);
             x->zeta = z0 + u * (z1 - z0);
             x->forward = c->forward[b];
-            x->refined = refine_crossing(rf, b, s, ratio, x);
+            root_trial t = {0};
+            x->refined = refine_root(rf, b, s, ratio, &t);
+            if (x->refined) {
+                x->speed = t.speed;
+                x->whirl = t.whirl;
+                x->zeta = t.zeta;
+            }
             const double *v = x->refined ? rf->best : branch_vector(rf, b, u < 0.5 ? s : s + 1);
             x->shape = shape_add(c, v, rf->n);
             if (x->shape < 0)
@@ -318,6 +343,7 @@ static int find_crossings(rotor_campbell *c, refiner *rf, double ratio, rotor_cr
 
 static rotor_status campbell_lines(const rotor_sweep *sw, rotor_campbell *out, refiner *rf,
                                    rotor_error *err);
+static int find_thresholds(rotor_campbell *c, refiner *rf);
 
 rotor_status rotor_campbell_track(const rotor_sweep *sw, rotor_campbell *out, rotor_error *err)
 {
@@ -337,13 +363,15 @@ rotor_status rotor_campbell_track(const rotor_sweep *sw, rotor_campbell *out, ro
     out->speeds = malloc(sizeof(double) * (size_t)(ns > 0 ? ns : 1));
     out->freq = malloc(sizeof(double) * cells);
     out->zeta = malloc(sizeof(double) * cells);
+    out->zeta_floor = malloc(sizeof(double) * cells);
     out->whirl = malloc(sizeof(double) * cells);
     out->forward = calloc((size_t)(nb > 0 ? nb : 1), sizeof(int));
     double *last = malloc(sizeof(double) * 2 * (size_t)n * (size_t)(nb > 0 ? nb : 1));
     int *taken = malloc(sizeof(int) * (size_t)(n * 2 + 1));
     int *done = malloc(sizeof(int) * (size_t)(nb + 1));
     int *pick = malloc(sizeof(int) * cells);
-    if (!out->speeds || !out->freq || !out->zeta || !out->whirl || !out->forward || !last ||
+    if (!out->speeds || !out->freq || !out->zeta || !out->zeta_floor || !out->whirl ||
+        !out->forward || !last ||
         !taken || !done || !pick) {
         free(last);
         free(taken);
@@ -353,7 +381,7 @@ rotor_status rotor_campbell_track(const rotor_sweep *sw, rotor_campbell *out, ro
         return rotor_fail(err, ROTOR_ENOMEM, "rotor_campbell_track", "out of memory");
     }
     for (size_t i = 0; i < cells; i++) {
-        out->freq[i] = out->zeta[i] = out->whirl[i] = NAN;
+        out->freq[i] = out->zeta[i] = out->zeta_floor[i] = out->whirl[i] = NAN;
         pick[i] = -1;
     }
     for (int s = 0; s < ns; s++)
@@ -403,6 +431,7 @@ rotor_status rotor_campbell_track(const rotor_sweep *sw, rotor_campbell *out, ro
             pick[c] = bm;
             out->freq[c] = r->modes[bm].freq;
             out->zeta[c] = r->modes[bm].zeta;
+            out->zeta_floor[c] = r->modes[bm].zeta_floor;
             out->whirl[c] = r->modes[bm].whirl;
             memcpy(last + (size_t)bb * 2 * n, r->vecs + (size_t)bm * 2 * n,
                    sizeof(double) * 2 * (size_t)n);
@@ -434,6 +463,10 @@ rotor_status rotor_campbell_track(const rotor_sweep *sw, rotor_campbell *out, ro
         st = rotor_fail(err, ROTOR_ENOMEM, "rotor_campbell_track", "out of memory");
     } else {
         st = campbell_lines(sw, out, &rf, err);
+        if (st == ROTOR_OK && find_thresholds(out, &rf) != 0) {
+            rotor_campbell_free(out);
+            st = rotor_fail(err, ROTOR_ENOMEM, "rotor_campbell_track", "out of memory");
+        }
     }
     free(rf.modes);
     free(rf.vecs);
@@ -501,4 +534,75 @@ static rotor_status campbell_lines(const rotor_sweep *sw, rotor_campbell *out, r
                 ln->critical[ln->n_critical++] = ln->crossings[i].speed;
     }
     return ROTOR_OK;
+}
+
+static int threshold_cmp(const void *a, const void *b)
+{
+    double x = ((const rotor_threshold *)a)->speed, y = ((const rotor_threshold *)b)->speed;
+    return x < y ? -1 : x > y ? 1 : 0;
+}
+
+/* Each branch's stability thresholds: between two of its speeds s0 < s1
+ * whose zeta have opposite signs beyond their zeta_floor with none but
+ * zeros (|zeta| under theirs) between them.  Next to each other: the
+ * linear interpolation, refined by a root find on zeta while rf lasts;
+ * with zeros between: the zeros' mean speed.  0, or -1 on OOM. */
+static int find_thresholds(rotor_campbell *c, refiner *rf)
+{
+    int nb = c->n_branches, ns = c->n_speeds, cap = 0;
+    c->n_thresholds = 0;
+    c->thresholds = NULL;
+    for (int b = 0; b < nb; b++) {
+        int s0 = -1;
+        for (int s1 = 0; s1 < ns; s1++) {
+            double z1 = c->zeta[(size_t)b * ns + s1];
+            if (isnan(z1)) {
+                s0 = -1;   /* the branch has no mode here */
+                continue;
+            }
+            if (fabs(z1) <= c->zeta_floor[(size_t)b * ns + s1])
+                continue;
+            double z0 = s0 >= 0 ? c->zeta[(size_t)b * ns + s0] : z1;
+            int prev = s0;
+            s0 = s1;
+            if ((z0 > 0) == (z1 > 0))
+                continue;
+            if (c->n_thresholds == cap) {
+                cap = cap ? 2 * cap : 4;
+                rotor_threshold *p = realloc(c->thresholds, sizeof *p * (size_t)cap);
+                if (!p)
+                    return -1;
+                c->thresholds = p;
+            }
+            rotor_threshold *t = &c->thresholds[c->n_thresholds++];
+            *t = (rotor_threshold){.branch = b, .forward = c->forward[b],
+                                   .unstable_above = z0 > 0};
+            if (s1 == prev + 1) {
+                double u = z0 / (z0 - z1);
+                const double *f = c->freq + (size_t)b * ns, *w = c->whirl + (size_t)b * ns;
+                t->speed = c->speeds[prev] + u * (c->speeds[s1] - c->speeds[prev]);
+                t->freq = f[prev] + u * (f[s1] - f[prev]);
+                t->whirl = w[prev] + u * (w[s1] - w[prev]);
+                root_trial r = {0};
+                if ((t->refined = refine_root(rf, b, prev, NAN, &r))) {
+                    t->speed = r.speed;
+                    t->freq = r.freq;
+                    t->whirl = r.whirl;
+                }
+            } else {
+                int k = 0;
+                for (int q = prev + 1; q < s1; q++, k++) {
+                    t->speed += c->speeds[q];
+                    t->freq += c->freq[(size_t)b * ns + q];
+                    t->whirl += c->whirl[(size_t)b * ns + q];
+                }
+                t->speed /= k;
+                t->freq /= k;
+                t->whirl /= k;
+            }
+        }
+    }
+    if (c->n_thresholds > 0)
+        qsort(c->thresholds, (size_t)c->n_thresholds, sizeof *c->thresholds, threshold_cmp);
+    return 0;
 }

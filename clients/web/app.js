@@ -1282,9 +1282,12 @@ function campbellCharts(r) {
   if (fw >= 0) zs[fw].label = 'forward whirl';
   if (bw >= 0) zs[bw].label = 'backward whirl';
   zs.push({ label: 'ζ = 0 (stability limit)', x: [c.speeds[0], top], y: [0, 0], colour: '#d62728', width: 1 });
+  // the stability thresholds: where a mode's ζ changes sign
   const zeta = chart('campbell-zeta', {
     title: 'Damping ratio of the modes (below 0: unstable)', xlabel: 'speed Ω (rad/s)', ylabel: 'damping ratio ζ',
     xrange: [c.speeds[0], top], series: zs, height: 260,
+    markers: (c.stability_thresholds || []).map(t => ({ x: t.speed, y: 0,
+      label: `${t.onset ? 'unstable above' : 'stable above'} ${fmt(Math.round(t.speed))}` })),
   });
   const shapes = modeShapeChart(r);
   return shapes ? [freq, zeta, shapes] : [freq, zeta];
@@ -1471,6 +1474,11 @@ function summary(r) {
     const fw = (r.campbell.crossings || []).filter(x => x.whirl === 'forward').sort((a, b) => a.speed - b.speed);
     parts.push('critical speeds ' + (fw.length ? fw.map(x => fmt(x.speed) + (x.log_dec === undefined || x.log_dec === null ? '' :
       ` (δ ${fmt(x.log_dec)}${marginText(x)})`)) : r.campbell.critical_speeds.map(v => fmt(v))).join(', ') + ' rad/s');
+    const onsets = (r.campbell.stability_thresholds || []).filter(t => t.onset);
+    if (onsets.length) {
+      const t = onsets[0];
+      parts.push(`unstable above ${fmt(t.speed)} rad/s (mode ${t.mode + 1}, ${t.whirl}, ${fmt(t.freq)} rad/s)`);
+    }
   }
   if (r.critical_speed_map) {
     // where the modes meet the bearings' own stiffness: the critical speeds they predict
@@ -1623,7 +1631,8 @@ function csvTables(r) {
     orbit: r.orbit, spectrum: r.spectrum, peaks: r.spectrum,
     poincare: r.poincare || (r.periodic && r.periodic.poincare), rub: r.rub,
     bifurcation: r.bifurcation, waterfall: r.waterfall, campbell: r.campbell,
-    campbell_shapes: r.campbell, campbell_crossings: r.campbell, regime_map: r.regime_map,
+    campbell_shapes: r.campbell, campbell_crossings: r.campbell,
+    campbell_thresholds: r.campbell, regime_map: r.regime_map,
     sfd: r.sfd && Object.keys(r.sfd).length, failures: sweepOf(r),
     continuation: r.continuation, bifurcation_points: r.continuation,
     multipliers: r.periodic || r.continuation,

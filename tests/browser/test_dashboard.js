@@ -472,6 +472,21 @@ async function main() {
       zeta === 13 && lines.includes('0.5x (f = 0.5Ω)') && lines.includes('2x (f = 2Ω)'), `${zeta} ${lines}`);
     await page.uncheck('#extra-lines');
 
+    // the paper rotor on cross-coupled bearings rising with speed: its
+    // stability threshold marked on the damping ratio, its onset in the summary
+    const xb = { type: 'linear', Nb: null, Kb: null, delta0: null, r_i: null, R_o: null, ring: null,
+      speeds: [0, 3000], kxx: 2e7, kyy: 2e7, kxy: [0, 4e6], kyx: [0, -4e6], cxx: 2000, cyy: 2000 };
+    const thrId = await finished({ analysis: 'campbell', sweep: { from: 0, to: 3000, step: 100 },
+      model: { bearings: { bearing1: xb, bearing2: xb } } });
+    const thr = (await call('GET', `/v1/jobs/${thrId}/result`)).campbell.stability_thresholds;
+    await page.goto(url + '/#job=' + thrId);
+    await shown(thrId);
+    const zm = await page.$$eval('#plots svg[data-kind=campbell-zeta] .marker', ms => ms.map(m => Number(m.dataset.x)));
+    const thrSummary = await page.textContent('#result-summary');
+    check('a stability threshold is marked on the damping ratio and its onset is in the summary',
+      thr.length === 1 && thr[0].onset && zm.length === 1 && zm[0] === thr[0].speed &&
+      thrSummary.includes(`unstable above ${String(Number(thr[0].speed.toPrecision(4)))} rad/s`), `${JSON.stringify(thr)} ${zm} ${thrSummary}`);
+
     // compare two runs: tick them, press compare, one overlay per plot
     const a = await finished(Object.assign({}, { analysis: 'response', speed: 2400, attitude: 'pitch', G: 2.5,
       rub: { disk1: true, disk2: true }, solver: { transient_revs: 100, record_revs: 64, steps_per_rev: 128 } }));

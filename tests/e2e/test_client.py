@@ -203,7 +203,7 @@ def test_map_failures_are_named():
 
 def test_batch_summary_of_linear_analyses():
     """A Campbell diagram's row has its critical speeds and their log
-    decrements; a critical speed map's the speeds where its modes meet the
+    decrements, and the lowest onset of an instability; a critical speed map's the speeds where its modes meet the
     bearings, low-high; a frequency response's the first node's receptance
     peaks with their Q factors."""
     job = client().submit({"analysis": "campbell"})
@@ -214,6 +214,18 @@ def test_batch_summary_of_linear_analyses():
                 key=lambda x: x["speed"])
     check(row["critical_speeds [rad/s]"].split() == ["%.1f" % x["speed"] for x in fw] and
           row["critical_log_decs"].split() == ["%.3f" % x["log_dec"] for x in fw], row)
+    check(row["instability_onset [rad/s]"] == "", row)   # the paper rotor is stable
+    # on cross-coupled bearings rising with speed: the onset of its instability
+    brg = {"type": "linear", "Nb": None, "Kb": None, "delta0": None, "r_i": None, "R_o": None,
+           "ring": None, "speeds": [0, 3000], "kxx": 2e7, "kyy": 2e7, "kxy": [0, 4e6],
+           "kyx": [0, -4e6], "cxx": 2000, "cyy": 2000}
+    job = client().submit({"analysis": "campbell", "sweep": {"from": 0, "to": 3000, "step": 100},
+                           "model": {"bearings": {"bearing1": brg, "bearing2": brg}}})
+    client().wait(job["id"], timeout=60)
+    res = client().result(job["id"])
+    onsets = [t["speed"] for t in res["campbell"]["stability_thresholds"] if t["onset"]]
+    check(onsets and batch.summarise(res)["instability_onset [rad/s]"] == "%.1f" % min(onsets),
+          (onsets, batch.summarise(res)))
     job = client().submit({"analysis": "critical_speed_map", "sweep": {"points": 11}})
     client().wait(job["id"], timeout=60)
     res = client().result(job["id"])

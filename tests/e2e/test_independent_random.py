@@ -42,7 +42,10 @@ Compared with build/rotor for every model:
       frequencies, at rest and spinning;
   (d) the static deflection under gravity (model.static) and the bearing
       loads (model.bearing_loads); the model summary's natural frequencies
-      and Rayleigh α, β.
+      and Rayleigh α, β;
+  (e) added later, on this file's model: the Campbell stability thresholds
+      of one fixed gyroscopic rotor on cross-coupled bearings (where a
+      branch's ζ changes sign), found here by tracking and bisection.
 
 Measured (seed 20240611, 16 models): unbalance and frequency-response
 phasors to 1e-11 of the largest at each speed, static deflections 2e-12,
@@ -100,6 +103,7 @@ need_modules(__file__, "numpy")
 import numpy as np  # noqa: E402
 
 import json  # noqa: E402
+import math  # noqa: E402
 import time  # noqa: E402
 import traceback  # noqa: E402
 from concurrent.futures import ThreadPoolExecutor  # noqa: E402
@@ -1007,6 +1011,68 @@ MUTATIONS = {
 }
 
 
+THRESHOLD_MODEL = {"shaft": {"E": 2.1e11, "rho": 7800, "elements": [{"L": 0.1, "R": 0.02}] * 6},
+                   "disks": {"d1": {"node": 3, "m": 5, "Id": 0.02, "Ip": 0.04},
+                             "d2": {"node": 7, "m": 10, "Id": 0.05, "Ip": 0.1}},
+                   "bearings": {b: {"type": "linear", "node": n, "kxx": 5e6, "kyy": 6e6,
+                                    "kxy": 1.3e5, "kyx": -1.3e5, "cxx": 300, "cyy": 300}
+                                for b, n in (("b1", 1), ("b2", 5))},
+                   "damping": {"alpha": 0, "beta": 0}, "g": 0}
+
+
+def test_stability_thresholds():
+    """campbell.stability_thresholds (docs/model.md s10; added after this
+    file's first version, on its model above): an overhung gyroscopic rotor
+    on anisotropic bearings with constant cross-coupled stiffness.  Its
+    forward mode near 350 rad/s loses its damping once the speed separates
+    the whirls and regains it as the gyroscopic effect stiffens it: here,
+    each branch tracked by its nearest root along a 10 rad/s grid, every
+    sign change of its zeta refined by bisection to 1e-13, against
+    rotord's thresholds from a 100 rad/s sweep: the same count, onsets and
+    speeds."""
+    doc = rotor("run", "-", stdin=json.dumps(
+        {"analysis": "campbell", "preset": "none", "model": THRESHOLD_MODEL,
+         "sweep": {"from": 0, "to": 3000, "step": 100}}).encode())["campbell"]
+    theirs = doc["stability_thresholds"]
+    lin = Lin(THRESHOLD_MODEL)
+
+    def roots(speed):
+        lam, _ = lin.campbell(speed)
+        return lam[np.argsort(lam.imag)][:8]
+
+    grid = np.linspace(0, 3000, 301)
+    branches = [[x] for x in roots(0.0)]
+    for sp in grid[1:]:
+        lam = roots(sp)
+        for b in branches:
+            b.append(lam[int(np.argmin(np.abs(lam - b[-1])))])
+    mine = []
+    for b in branches:
+        z = zeta_of(np.array(b))
+        for i in np.nonzero(np.sign(z[:-1]) * np.sign(z[1:]) < 0)[0]:
+            lo, hi, ref = grid[i], grid[i + 1], b[i]
+            zlo = z[i]
+            while hi - lo > 1e-13 * hi:
+                mid = 0.5 * (lo + hi)
+                lam = roots(mid)
+                lm = lam[int(np.argmin(np.abs(lam - ref)))]
+                if np.sign(zeta_of(lm)) == np.sign(zlo):
+                    lo, ref = mid, lm
+                else:
+                    hi = mid
+            mine.append((0.5 * (lo + hi), zlo > 0, ref.imag))
+    mine.sort()
+    print("measured: thresholds rotord %s; here %s; largest difference %.1e" % (
+        [("%.9f" % t["speed"], t["onset"]) for t in theirs],
+        [("%.9f" % m[0], m[1]) for m in mine],
+        max([abs(t["speed"] / m[0] - 1) for t, m in zip(theirs, mine)] or [math.inf])))
+    check(len(mine) == 2 and len(theirs) == len(mine), (theirs, mine))
+    for t, (sp, onset, f) in zip(theirs, mine):
+        check(t["onset"] == onset and t["whirl"] == "forward" and t["refined"], (t, onset))
+        check(abs(t["speed"] - sp) <= 1e-8 * sp and abs(t["freq"] - f) <= 1e-8 * f,
+              ("threshold", t, sp, f))
+
+
 def test_mutations_are_caught():
     """Every mutation of my implementation fails every check it targets."""
     missed = []
@@ -1037,7 +1103,8 @@ def main():
                       test_campbell_damped_roots, test_unbalance_response,
                       test_unbalance_whirl_index_sense, test_frequency_response_at_rest,
                       test_frequency_response_spinning, test_static_deflection_and_bearing_loads,
-                      test_model_summary, test_mutations_are_caught], only=sys.argv[1:])
+                      test_model_summary, test_stability_thresholds,
+                      test_mutations_are_caught], only=sys.argv[1:])
 
 
 if __name__ == "__main__":

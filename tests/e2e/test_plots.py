@@ -57,6 +57,18 @@ WATERFALL = {"analysis": "waterfall", "speed": 2400, "attitude": "yaw",
              "rub": {"disk1": True, "disk2": True},
              "sweep": {"param": "G", "values": [2.5, 5, 7.5, 10]}, "solver": FAST}
 CAMPBELL = {"analysis": "campbell", "sweep": {"from": 0, "to": 3000, "step": 100}}
+# an overhung rotor on cross-coupled bearings: a forward mode unstable
+# from 171 to 2121 rad/s (two stability thresholds)
+_XBRG = {"type": "linear", "kxx": 5e6, "kyy": 6e6, "kxy": 1.3e5, "kyx": -1.3e5, "cxx": 300,
+         "cyy": 300}
+THRESHOLDS = {"analysis": "campbell", "preset": "none",
+              "model": {"shaft": {"E": 2.1e11, "rho": 7800,
+                                  "elements": [{"L": 0.1, "R": 0.02}] * 6},
+                        "disks": {"d1": {"node": 3, "m": 5, "Id": 0.02, "Ip": 0.04},
+                                  "d2": {"node": 7, "m": 10, "Id": 0.05, "Ip": 0.1}},
+                        "bearings": {"b1": dict(_XBRG, node=1), "b2": dict(_XBRG, node=5)},
+                        "damping": {"alpha": 0, "beta": 0}, "g": 0},
+              "sweep": {"from": 0, "to": 3000, "step": 100}}
 UNBALANCE = {"analysis": "unbalance_response", "sweep": {"values": [300, 600, 900]},
              "output": {"nodes": ["disk1", "bearing1"]}}
 UNBALANCE_HEADER = ["line", "ratio", "node", "speed [rad/s]", "x_amp [m]", "x_phase [rad]",
@@ -143,6 +155,7 @@ def test_to_dataframe_equals_the_daemons_csv():
                                        "bearings"]),
                          ("BIFURCATION", [None, "failures"]), ("WATERFALL", [None]),
                          ("CAMPBELL", [None, "campbell_shapes", "campbell_crossings"]),
+                         ("THRESHOLDS", ["campbell_thresholds"]),
                          ("REGIME_MAP", [None, "failures"]),
                          ("PERIODIC", [None, "poincare"]),
                          ("CONTINUATION", [None, "bifurcation_points", "multipliers"]),
@@ -425,6 +438,18 @@ def test_campbell_damping_ratio_and_lines():
     check(len(fig.axes) == 1 and len(by_gid(fig, "line-0.5x")) == 1)
     check(np.allclose(two.get_ydata(), [0, 2 * 3000]), two.get_ydata())
     check(legend_outside(fig, fig.axes[0]), "campbell legend inside")
+    # the stability thresholds: x at an onset, + where the mode is stable again
+    r = result("THRESHOLDS")
+    th = r["campbell"]["stability_thresholds"]
+    check(len(th) == 2 and len(r.to_dataframe("campbell_thresholds")) == 2, th)
+    fig = plot.campbell(r)
+    for i, t in enumerate(th):
+        mark = by_gid(fig, "threshold-%d" % i)
+        check(len(mark) == 1 and mark[0].get_marker() == ("x" if t["onset"] else "+") and
+              np.allclose([mark[0].get_xdata()[0], mark[0].get_ydata()[0]], [t["speed"], t["freq"]]),
+              (i, t))
+    labels = [x.get_text() for x in fig.axes[0].get_legend().get_texts()]
+    check("instability onset" in labels and "stable again" in labels, labels)
 
 
 def test_mode_shapes_plot():

@@ -331,24 +331,32 @@ static void test_gyroscopic_split_rigid_disk_limit(void **state)
  * Im < 0.  q > 0 feeds the forward mode (zero damping at q = c w,
  * w^2 = 2k/M), d > 0 stiffens it; transposing a cross term swaps the two
  * whirls, and this test fails. */
-static void test_cross_coupled_bearing_whirl_and_threshold(void **state)
+/* The rigid rotor of the tests below (its bearings left to the caller);
+ * returns its mass M. */
+static double rigid_rotor(rotor_model *m)
 {
-    (void)state;
-    const double k = 1e6, c = 200, rho = 7850, R = 0.03, L = 0.1, md = 20;
-    rotor_model m;
-    rotor_model_empty(&m);
+    const double rho = 7850, R = 0.03, L = 0.1, md = 20;
+    rotor_model_empty(m);
     rotor_element els[4];
     for (int i = 0; i < 4; i++)
         els[i] = (rotor_element){.L = L, .R = R};
     /* 1e4 times steel's E: the shaft is 5e5 times stiffer than the bearings
      * (the frequencies 1e-6 below the rigid limit) */
-    rotor_model_add_shaft(&m, "shaft", 2.07e15, rho, 0, 1, els, 4);
-    m.n_disks = 1;
-    m.disks[0] = (rotor_disk){.name = "disk1", .node = 3, .m = md, .Id = 0.1, .Ip = 0.2};
-    m.n_bearings = 2;
-    m.damping = ROTOR_DAMPING_ALPHA_BETA;
-    m.g = 0;
-    double M = md + rho * M_PI * R * R * 4 * L, w = sqrt(2 * k / M);
+    rotor_model_add_shaft(m, "shaft", 2.07e15, rho, 0, 1, els, 4);
+    m->n_disks = 1;
+    m->disks[0] = (rotor_disk){.name = "disk1", .node = 3, .m = md, .Id = 0.1, .Ip = 0.2};
+    m->n_bearings = 2;
+    m->damping = ROTOR_DAMPING_ALPHA_BETA;
+    m->g = 0;
+    return md + rho * M_PI * R * R * 4 * L;
+}
+
+static void test_cross_coupled_bearing_whirl_and_threshold(void **state)
+{
+    (void)state;
+    const double k = 1e6, c = 200;
+    rotor_model m;
+    double M = rigid_rotor(&m), w = sqrt(2 * k / M);
     const double qs[] = {0.25, 0.5, 1, 1.5};
     for (int t = 0; t < 5; t++) {
         /* t = 4: cross damping alone, d = 0.25 c */
@@ -400,6 +408,107 @@ static void test_cross_coupled_bearing_whirl_and_threshold(void **state)
             fail_msg("d > 0 should stiffen the forward whirl");
         rotor_system_free(s);
     }
+}
+
+/* The stability thresholds of a Campbell diagram (rotor_campbell_track):
+ * the rigid rotor above on bearings whose cross-coupled stiffness q = kxy
+ * = -kyx is tabulated over speed, rising linearly from 0 to 1.6 c w at
+ * 2000 rad/s and falling back to 0 at 4000.  The forward cylindrical mode
+ * is undamped where q = c w: it loses its stability at 1250 rad/s and
+ * regains it at 2750 (exactly, whatever the table's scale: w does not
+ * depend on the speed).  On a 500 rad/s sweep the refined thresholds are
+ * those speeds to 1e-5 (the shaft's flexibility, 1e-6 in w), and roots of
+ * zeta = 0 to 1e-10; the linear interpolation is off by more (checked, so
+ * the test fails without the root find).  A transposed cross term moves
+ * the thresholds to the backward mode, and the test fails.  An undamped
+ * rotor (zeta = 0 to rounding on every branch) has none: its rounding,
+ * 4e-8 on this stiff shaft, is under the modes' zeta_floor (with a fixed
+ * floor of 1e-9 it shows 6 thresholds, and the test fails). */
+static rotor_sweep *threshold_sweep(double c, double q_peak, int refine_evals)
+{
+    rotor_model m;
+    rigid_rotor(&m);
+    const double speeds[3] = {0, 2000, 4000}, q[3] = {0, q_peak, 0};
+    for (int b = 0; b < 2; b++) {
+        rotor_bearing *br = &m.bearings[b];
+        *br = (rotor_bearing){.node = b == 0 ? 1 : 5, .type = ROTOR_BEARING_LINEAR,
+                              .outer_shaft = -1, .n_table = 3};
+        for (int i = 0; i < 3; i++) {
+            br->table_speed[i] = speeds[i];
+            double v[8] = {1e6, q[i], -q[i], 1e6, c, 0, 0, c};
+            for (int j = 0; j < 8; j++)
+                br->table[j][i] = v[j];
+        }
+    }
+    rotor_model_at_speed(&m, 0);
+    rotor_sweep_config cfg = {.analysis = ROTOR_ANALYSIS_CAMPBELL, .max_modes = 8,
+                              .refine_evals = refine_evals};
+    return speed_sweep(&m, &cfg, 0, 3000, 7);
+}
+
+static void test_campbell_stability_thresholds(void **state)
+{
+    (void)state;
+    const double k = 1e6, c = 200;
+    rotor_model m;
+    double w = sqrt(2 * k / rigid_rotor(&m));
+    const double want[2] = {1250, 2750};
+    rotor_sweep *fine = threshold_sweep(c, 1.6 * c * w, 512);
+    rotor_sweep *lin = threshold_sweep(c, 1.6 * c * w, 0);
+    rotor_campbell cf, cl;
+    rotor_error err;
+    assert_int_equal(rotor_campbell_track(fine, &cf, &err), ROTOR_OK);
+    assert_int_equal(rotor_campbell_track(lin, &cl, &err), ROTOR_OK);
+    if (cf.n_thresholds != 2 || cl.n_thresholds != 2)
+        fail_msg("%d thresholds (%d interpolated), want 2", cf.n_thresholds, cl.n_thresholds);
+    double worst = 0, worst_lin = 0, worst_zeta = 0;
+    for (int i = 0; i < 2; i++) {
+        const rotor_threshold *t = &cf.thresholds[i];
+        if (!t->refined || cl.thresholds[i].refined)
+            fail_msg("threshold %d: refined %d, interpolated %d", i, t->refined,
+                     cl.thresholds[i].refined);
+        if (!t->forward || t->unstable_above != (i == 0))
+            fail_msg("threshold %d at %.6g: forward %d, unstable above %d", i, t->speed,
+                     t->forward, t->unstable_above);
+        if (fabs(t->freq - w) > 1e-5 * w)
+            fail_msg("threshold %d: frequency %.8g, want w = %.8g", i, t->freq, w);
+        worst = fmax(worst, fabs(t->speed - want[i]) / want[i]);
+        worst_lin = fmax(worst_lin, fabs(cl.thresholds[i].speed - want[i]) / want[i]);
+        /* a root: the eigenproblem at its speed has an undamped mode at w */
+        rotor_campbell_mode modes[8];
+        int nm;
+        assert_int_equal(sweep_campbell_at(fine, t->speed, modes, NULL, &nm, &err), ROTOR_OK);
+        double z = INFINITY;
+        for (int j = 0; j < nm; j++)
+            if (fabs(modes[j].freq - w) < 0.2 * w && modes[j].whirl > 0.5)
+                z = fabs(modes[j].zeta);
+        worst_zeta = fmax(worst_zeta, z);
+    }
+    print_message("measured: thresholds %.6f (loses), %.6f (regains) rad/s against 1250, 2750: "
+                  "refined %.1e, interpolated %.1e; |zeta| there %.1e\n",
+                  cf.thresholds[0].speed, cf.thresholds[1].speed, worst, worst_lin, worst_zeta);
+    if (!(worst <= 5e-6) || !(worst_zeta <= 1e-6))
+        fail_msg("refined thresholds %.3g off, |zeta| %.3g there", worst, worst_zeta);
+    if (!(worst_lin > 2e-5))
+        fail_msg("the interpolated thresholds are already within %.3g: the test cannot tell",
+                 worst_lin);
+    rotor_campbell_free(&cf);
+    rotor_campbell_free(&cl);
+    rotor_sweep_free(fine);
+    rotor_sweep_free(lin);
+    /* undamped, no cross-coupling: zeta is rounding only, no thresholds */
+    rotor_sweep *und = threshold_sweep(0, 0, 512);
+    assert_int_equal(rotor_campbell_track(und, &cf, &err), ROTOR_OK);
+    double zmax = 0;
+    for (int i = 0; i < cf.n_branches * cf.n_speeds; i++)
+        if (!isnan(cf.zeta[i]))
+            zmax = fmax(zmax, fabs(cf.zeta[i]));
+    print_message("measured: undamped, |zeta| up to %.1e (rounding), floor %.1e: %d thresholds\n",
+                  zmax, cf.zeta_floor[0], cf.n_thresholds);
+    if (cf.n_thresholds != 0)
+        fail_msg("undamped rotor: %d thresholds (|zeta| up to %.3g)", cf.n_thresholds, zmax);
+    rotor_campbell_free(&cf);
+    rotor_sweep_free(und);
 }
 
 /* Test 5d: a refined crossing is a root of its definition, whatever the
@@ -968,6 +1077,7 @@ int main(void)
         cmocka_unit_test(test_cross_coupled_bearing_whirl_and_threshold),
         cmocka_unit_test(test_critical_speed_matches_response_peak),
         cmocka_unit_test(test_campbell_crossings_are_roots),
+        cmocka_unit_test(test_campbell_stability_thresholds),
         cmocka_unit_test(test_unbalance_peaks_refined_and_not),
         cmocka_unit_test(test_separation_margin_by_hand),
         cmocka_unit_test(test_sweep_threads_bitwise_equal),

@@ -289,6 +289,9 @@ def summarise(result):
                     key=lambda x: x["speed"])
         row["critical_log_decs"] = " ".join("-" if x.get("log_dec") is None else
                                             "%.3f" % x["log_dec"] for x in fw)
+        # where the linearised rotor loses its stability (the lowest onset)
+        onsets = [x["speed"] for x in camp.get("stability_thresholds") or [] if x.get("onset")]
+        row["instability_onset [rad/s]"] = "%.1f" % min(onsets) if onsets else ""
     cmap = result.get("critical_speed_map")
     if isinstance(cmap, dict):   # where each mode meets the bearings' own stiffness
         by_mode = {}

@@ -457,7 +457,8 @@ def campbell(result, lines=(1,), zeta=True, figsize=(9, 6.5)):
     """Damped natural frequencies against speed (forward solid, backward
     dashed), the excitation lines f = k·Ω for k in lines (default 1x;
     e.g. lines=(0.5, 1, 2)), and the critical speeds; with zeta=True a
-    second panel with each mode's damping ratio (below 0: unstable)."""
+    second panel with each mode's damping ratio (below 0: unstable); the
+    stability thresholds marked (x an onset, + a mode stable again)."""
     r = Result(result)
     c = r["campbell"]
     speeds = c["speeds"]
@@ -497,6 +498,19 @@ def campbell(result, lines=(1,), zeta=True, figsize=(9, 6.5)):
         ax.plot([s], [s], "o", color="#d62728", label="critical speed" if i == 0 else None)
         ax.annotate("%.0f" % s, (s, s), textcoords="offset points", xytext=(4, -12),
                     fontsize="small", color="#d62728")
+    # where a mode's damping changes sign: x at the onset of an instability,
+    # + where it regains its damping (on the frequency and the ζ panel)
+    for i, t in enumerate(c.get("stability_thresholds") or []):
+        onset = bool(t.get("onset"))
+        mark = dict(marker="x" if onset else "+", color="#9467bd", ms=9, mew=2, ls="none")
+        lab = "instability onset" if onset else "stable again"
+        ax.plot([t["speed"]], [t["freq"]], gid="threshold-%d" % i,
+                label=None if lab in labelled else lab, **mark)
+        labelled.add(lab)
+        ax.annotate("%.0f" % t["speed"], (t["speed"], t["freq"]), textcoords="offset points",
+                    xytext=(5, 4), fontsize="small", color="#9467bd")
+        if axz is not None:
+            axz.plot([t["speed"]], [0], **mark)
     if r.failures:
         _mark_failures(fig, ax, r, values_of=speeds)
     ax.set_xlim(speeds[0], speeds[-1])

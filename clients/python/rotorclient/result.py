@@ -46,7 +46,7 @@ PARAM_UNITS = {"speed": "rad/s", "maneuver.v": "m/s", "v": "m/s", "m": "kg", "Id
 TABLES = ("orbit", "spectrum", "peaks", "poincare", "rub", "bearings", "bifurcation", "waterfall",
           "campbell", "regime_map", "sfd", "failures", "continuation", "bifurcation_points",
           "multipliers", "lyapunov", "unbalance_response", "unbalance_peaks",
-          "campbell_shapes", "campbell_crossings", "critical_speed_map",
+          "campbell_shapes", "campbell_crossings", "campbell_thresholds", "critical_speed_map",
           "support_intersections", "frequency_response", "frequency_peaks")
 SWEEPS = ("bifurcation", "waterfall", "campbell", "regime_map", "unbalance_response",
           "critical_speed_map", "frequency_response")
@@ -370,6 +370,16 @@ class Result(dict):
         return ["line", "ratio", "crossing", "speed [rad/s]", "mode", "whirl", "whirl_index",
                 "zeta", "log_dec", "refined", "amplification_factor", "separation_margin [%]",
                 "required_separation_margin [%]", "meets_separation_margin"], rows
+
+    def _rows_campbell_thresholds(self):
+        c = self.get("campbell")
+        if not isinstance(c, dict):
+            return None
+        keys = ("speed", "mode", "freq", "whirl", "whirl_index", "onset", "refined")
+        rows = [(i,) + tuple(x.get(k) for k in keys)
+                for i, x in enumerate(c.get("stability_thresholds") or [])]
+        return ["threshold", "speed [rad/s]", "mode", "freq [rad/s]", "whirl", "whirl_index",
+                "onset", "refined"], rows
 
     def _rows_campbell_shapes(self):
         c = self.get("campbell")
