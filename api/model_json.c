@@ -24,7 +24,7 @@
 static const char *const MODEL_KEYS[] = {"shaft", "shafts", "disks", "bearings", "damping",
                                          "g", "shaft_gravity", "casings", NULL};
 static const char *const SHAFT_KEYS[] = {"E", "rho", "z0", "speed_ratio", "beam", "nu",
-                                         "elements", NULL};
+                                         "internal_damping", "elements", NULL};
 static const char *const BEAM_THEORIES[] = {"rayleigh", "timoshenko", NULL};
 static const char *const ELEMENT_KEYS[] = {"L", "R", "r", "E", "rho", "R_end", "r_end", NULL};
 static const char *const DISK_KEYS[] = {"shaft", "node", "m", "Id", "Ip", "e", "phase", "rub",
@@ -247,6 +247,8 @@ static json_t *shaft_to_json(const rotor_model *m, int s, int *bad)
     api_set_real(o, "speed_ratio", sh->speed_ratio, bad);
     put_new(o, "beam", json_string(BEAM_THEORIES[sh->beam == ROTOR_BEAM_TIMOSHENKO]), bad);
     api_set_real(o, "nu", sh->nu, bad);
+    if (sh->internal_damping > 0)   /* omitted at 0: the hashes of models without it hold */
+        api_set_real(o, "internal_damping", sh->internal_damping, bad);
     for (int i = 0; i < sh->n_elements; i++) {
         const rotor_element *e = &m->elements[sh->first + i];
         json_t *el = json_object();
@@ -515,11 +517,12 @@ static void parse_one_shaft(const json_t *sj, const char *name, const char *base
         return;
     }
     api_check_members(sj, base, SHAFT_KEYS, e);
-    double E = 0, rho = 0, z0 = 0, ratio = 1, nu = 0.3;
+    double E = 0, rho = 0, z0 = 0, ratio = 1, nu = 0.3, beta_i = 0;
     int beam = 0;
-    static const api_range NU_RANGE = {-1.0, 0.5, 1, 1};
+    static const api_range NU_RANGE = {-1.0, 0.5, 1, 1}, BETA_I_RANGE = {0.0, 1.0, 0, 0};
     api_get_enum(sj, "beam", base, 0, 0, BEAM_THEORIES, &beam, e);
     api_get_real(sj, "nu", base, 0, 0.3, NU_RANGE, &nu, e);
+    api_get_real(sj, "internal_damping", base, 0, 0, BETA_I_RANGE, &beta_i, e);
     api_get_real(sj, "E", base, 1, 0, API_POS, &E, e);
     api_get_real(sj, "rho", base, 1, 0, API_POS, &rho, e);
     api_get_real(sj, "z0", base, 0, 0, API_ANY, &z0, e);
@@ -544,6 +547,7 @@ static void parse_one_shaft(const json_t *sj, const char *name, const char *base
     }
     m->shafts[s].beam = beam == 1 ? ROTOR_BEAM_TIMOSHENKO : ROTOR_BEAM_RAYLEIGH;
     m->shafts[s].nu = nu;
+    m->shafts[s].internal_damping = beta_i;
 }
 
 static void parse_shafts(const json_t *mj, rotor_model *m, api_errors *e)

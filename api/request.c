@@ -248,6 +248,9 @@ static const api_field SHAFT_FIELDS[] = {{"E", offsetof(rotor_shaft, E), R_POS},
                                          {"speed_ratio", offsetof(rotor_shaft, speed_ratio),
                                           {-100.0, 100.0, 0, 0}},
                                          {"nu", offsetof(rotor_shaft, nu), {-1.0, 0.5, 1, 1}},
+                                         {"internal_damping",
+                                          offsetof(rotor_shaft, internal_damping),
+                                          {0.0, 1.0, 0, 0}},
                                          {NULL, 0, R_ANY}};
 static const api_field MODEL_FIELDS[] = {
     {"damping.zeta1", offsetof(rotor_model, zeta1), {0.0, 1.0, 0, 1}},
@@ -376,7 +379,8 @@ static const char *resolve_param(const char *name, const rotor_model *m, const j
                            dot2 + 1);
     } else if (strncmp(head, "shaft.", 6) == 0 || (dot2 && strncmp(head, "shafts.", 7) == 0)) {
         /* "shaft.<member>" (one-shaft form) or "shafts.<name>.<member>";
-         * member: E, rho, z0, speed_ratio or elements.<i>.<L, R, r, E, rho> */
+         * member: E, rho, z0, speed_ratio, nu, internal_damping or
+         * elements.<i>.<L, R, r, E, rho> */
         int sh = 0;
         char *rest = dot1 + 1;
         if (head[5] == 's') {

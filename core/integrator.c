@@ -487,6 +487,7 @@ rotor_status rotor_integrator_create(const rotor_system *sys, const rotor_run *r
 
     /* linear part: K + K_B (+ bearing tangents when linearised), D */
     memcpy(it->K_lin, sys->K, nn * sizeof(double));
+    system_add_circulatory(sys, run->speed, it->K_lin);
     for (size_t i = 0; i < nn; i++)
         it->D[i] = sys->C[i] + run->speed * sys->G[i];
     memcpy(it->f_const, sys->f_g, (size_t)n * sizeof(double));

@@ -196,6 +196,11 @@ struct rotor_system {
     double *C;             /* Rayleigh (shaft DOF) + bearing/ring dampers */
     double *G;             /* sum over shafts of speed_ratio x gyroscopic: times the
                               reference speed it is the damping-like matrix */
+    double *Kc;            /* sum over shafts of speed_ratio x beta_i K_s J, J the
+                              rotation generator on each (x, y) and (theta_x,
+                              theta_y) pair: the stiffness at reference speed W
+                              is K - W Kc (internal damping, docs/model.md s3);
+                              NULL when no shaft has internal damping */
     double *f_g;           /* gravity load vector */
     double *x_static;      /* static equilibrium */
     double tangent[ROTOR_MAX_BEARINGS][4];   /* ball bearing tangents at x_static */
@@ -216,10 +221,14 @@ struct rotor_system {
 void system_maneuver_loads(const rotor_system *sys, const rotor_maneuver *mv, double speed,
                            double *f_a, double *KB, double *CB);
 
-/* Linearised matrices of the run at speed: K_lin = K + K_B + bearing
- * tangents, D = C + speed G + C_B.  Either may be NULL. */
+/* Linearised matrices of the run at speed: K_lin = K - speed Kc + K_B +
+ * bearing tangents, D = C + speed G + C_B.  Either may be NULL. */
 void system_linearised(const rotor_system *sys, const rotor_maneuver *mv, double speed,
                        double *K_lin, double *D);
+
+/* K -= speed Kc: the circulatory stiffness of the shafts' internal damping
+ * at reference speed `speed` (nothing without it). */
+void system_add_circulatory(const rotor_system *sys, double speed, double *K);
 
 /* Adds the 2x2 coupling k between DOF pair a (x, y) and pair b (or ground
  * when b < 0) as a spring: +k on aa and bb, -k on ab and ba. */

@@ -206,6 +206,9 @@ static rotor_status check_shafts(const rotor_model *m, rotor_error *err)
         CHECK(isfinite(sh->speed_ratio) && sh->speed_ratio != 0, f,
               "shaft %s: speed_ratio must be a non-zero number (negative: counter-rotating)",
               sh->name);
+        shaft_field(m, s, "internal_damping", f, sizeof f);
+        CHECK(isfinite(sh->internal_damping) && sh->internal_damping >= 0, f,
+              "shaft %s: internal_damping must be a finite number >= 0 [s]", sh->name);
         for (int i = 0; i < sh->n_elements; i++) {
             const rotor_element *e = &m->elements[sh->first + i];
             char mem[40];
@@ -504,6 +507,8 @@ rotor_status rotor_model_support(rotor_model *m, double k, unsigned swept, rotor
     m->damping = ROTOR_DAMPING_ALPHA_BETA;
     m->alpha = m->beta = 0;
     m->zeta1 = m->zeta2 = 0;
+    for (int s = 0; s < m->n_shafts; s++)
+        m->shafts[s].internal_damping = 0;
     return ROTOR_OK;
 }
 

@@ -86,6 +86,9 @@ typedef struct rotor_shaft {
     double nu;                   /* Poisson's ratio (Timoshenko shear), default 0.3 */
     double z0;                   /* axial position of node 1 [m] */
     double speed_ratio;          /* omega_s = speed_ratio * reference speed, != 0 */
+    double internal_damping;     /* beta_i [s] >= 0: the shaft material's viscous
+                                    damping beta_i K_e, acting in the rotating frame
+                                    (docs/model.md s3); 0: none */
     int first, n_elements;
 } rotor_shaft;
 
@@ -246,8 +249,8 @@ int rotor_model_at_speed(rotor_model *m, double speed);
  * [N/m] (docs/model.md s10): every bearing b with bit b of swept set
  * becomes an isotropic linear spring k between the same two bodies (no
  * ring, no damper, no table), and the model loses its damping: the
- * Rayleigh terms, every linear bearing's and casing's damping, the ball
- * bearings' ring damping.  ROTOR_EINVAL when k is not positive and finite,
+ * Rayleigh terms, the shafts' internal damping, every linear bearing's and
+ * casing's damping, the ball bearings' ring damping.  ROTOR_EINVAL when k is not positive and finite,
  * when swept names no bearing of m, or when a bearing left as it is has a
  * squeeze-film damper (a film is damping only). */
 rotor_status rotor_model_support(rotor_model *m, double k, unsigned swept, rotor_error *err);

@@ -63,6 +63,15 @@ static void add_ball_tangents(const rotor_system *s, double *K_lin)
     }
 }
 
+void system_add_circulatory(const rotor_system *sys, double speed, double *K)
+{
+    if (!sys->Kc)
+        return;
+    size_t nn = (size_t)sys->n * (size_t)sys->n;
+    for (size_t i = 0; i < nn; i++)
+        K[i] -= speed * sys->Kc[i];
+}
+
 void system_linearised(const rotor_system *sys, const rotor_maneuver *mv, double speed,
                        double *K_lin, double *D)
 {
@@ -71,6 +80,7 @@ void system_linearised(const rotor_system *sys, const rotor_maneuver *mv, double
     if (K_lin) {
         memcpy(K_lin, sys->K, nn * sizeof *K_lin);
         add_ball_tangents(sys, K_lin);
+        system_add_circulatory(sys, speed, K_lin);
     }
     if (D) {
         for (size_t i = 0; i < nn; i++)
@@ -141,6 +151,20 @@ static rotor_status assemble(rotor_system *s)
             }
             add_element(s->M, n, o, MR, 1);
             add_element(s->K, n, o, K8, 1);
+            if (shaft->internal_damping > 0) {
+                /* internal damping f = -beta_i K_e (v - W_s J x) in the
+                 * fixed frame (docs/model.md s3): beta_i K_e on the
+                 * velocities, -W_s beta_i K_e J on the displacements; K_e J
+                 * takes column y into x and -x into y of each pair */
+                double b = shaft->internal_damping, KJ[64];
+                for (int i = 0; i < 8; i++)
+                    for (int j = 0; j < 8; j += 2) {
+                        KJ[8 * i + j] = K8[8 * i + j + 1];
+                        KJ[8 * i + j + 1] = -K8[8 * i + j];
+                    }
+                add_element(s->C, n, o, K8, b);
+                add_element(s->Kc, n, o, KJ, shaft->speed_ratio * b);
+            }
             /* each shaft's gyroscopics at its own speed (s12): G holds
              * sum_s r_s G_s, so that (reference speed) G is the matrix */
             add_element(s->G, n, o, G8, shaft->speed_ratio);
@@ -572,6 +596,11 @@ rotor_status rotor_system_create(const rotor_model *m, rotor_system **out, rotor
     s->K = dense_alloc(n, n);
     s->C = dense_alloc(n, n);
     s->G = dense_alloc(n, n);
+    for (int sh = 0; sh < m->n_shafts; sh++)
+        if (m->shafts[sh].internal_damping > 0 && !s->Kc && !(s->Kc = dense_alloc(n, n))) {
+            st = rotor_fail(err, ROTOR_ENOMEM, "rotor_system_create", "out of memory");
+            goto fail;
+        }
     s->f_g = dense_alloc(n, 1);
     s->x_static = dense_alloc(n, 1);
     s->freq = dense_alloc(n, 1);
@@ -599,6 +628,7 @@ void rotor_system_free(rotor_system *s)
     free(s->K);
     free(s->C);
     free(s->G);
+    free(s->Kc);
     free(s->f_g);
     free(s->x_static);
     free(s->freq);

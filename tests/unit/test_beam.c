@@ -266,6 +266,65 @@ static void test_conical_element(void **state)
     }
 }
 
+/* (A J - J A) for J the rotation generator about the spin axis, (x, y) ->
+ * (-y, x) on each translation pair and with sign `ang` on each rotation
+ * pair (theta_x, theta_y); its largest entry over A's. */
+static double commutator(const double *A, double ang)
+{
+    double AJ[64], JA[64], big = 0, worst = 0;
+    for (int i = 0; i < 8; i++)
+        for (int j = 0; j < 8; j += 2) {
+            double sj = j % 4 == 0 ? 1 : ang;
+            AJ[8 * i + j] = sj * A[8 * i + j + 1];
+            AJ[8 * i + j + 1] = -sj * A[8 * i + j];
+        }
+    for (int i = 0; i < 8; i += 2)
+        for (int j = 0; j < 8; j++) {
+            double si = i % 4 == 0 ? 1 : ang;
+            JA[8 * i + j] = -si * A[8 * (i + 1) + j];
+            JA[8 * (i + 1) + j] = si * A[8 * i + j];
+        }
+    for (int k = 0; k < 64; k++) {
+        big = fmax(big, fabs(A[k]));
+        worst = fmax(worst, fabs(AJ[k] - JA[k]));
+    }
+    return worst / big;
+}
+
+/* The shaft's internal damping (docs/model.md s3) turns its rotating-frame
+ * force -beta K (v_rot) into -beta K (v - W J x) in the fixed frame, which
+ * needs K to commute with the rotation about the spin axis: true for an
+ * axisymmetric section when (theta_x, theta_y) turn as (x, y) do, the
+ * convention of the gyroscopic matrix (docs/model.md s2).  Every element
+ * kind's K and M commute with J to rounding; with the rotations' sense
+ * reversed (theta_x = dy/dz) they do not, so the test can tell. */
+static void test_matrices_commute_with_the_spin_rotation(void **state)
+{
+    (void)state;
+    double MT[64], MR[64], K[64], G[64];
+    beam_section cone = {R, RI, 0.5 * R, 0};
+    double worst = 0, wrong = INFINITY;
+    for (int kind = 0; kind < 4; kind++) {
+        if (kind == 0)
+            beam_rayleigh(E, RHO, &(beam_section){R, RI, R, RI}, L, MT, MR, K, G);
+        else if (kind == 1)
+            beam_timoshenko(E, 0.3, RHO, R, RI, L, MT, MR, K, G);
+        else if (kind == 2)
+            beam_rayleigh(E, RHO, &cone, L, MT, MR, K, G);
+        else
+            beam_timoshenko_section(E, 0.3, RHO, &cone, L, MT, MR, K, G);
+        const double *A[3] = {K, MT, MR};
+        for (int a = 0; a < 3; a++) {
+            worst = fmax(worst, commutator(A[a], 1));
+            wrong = fmin(wrong, commutator(A[a], -1));
+        }
+    }
+    print_message("measured: |K J - J K| (and M's) up to %.1e of the largest entry; with "
+                  "the rotations' sense reversed at least %.2f\n", worst, wrong);
+    if (!(worst <= 1e-14) || !(wrong > 1e-3))
+        fail_msg("commutator %.3g (reversed %.3g)", worst, wrong);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -277,6 +336,7 @@ int main(void)
         cmocka_unit_test(test_rigid_body_no_force),
         cmocka_unit_test(test_timoshenko_element),
         cmocka_unit_test(test_conical_element),
+        cmocka_unit_test(test_matrices_commute_with_the_spin_rotation),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
