@@ -2,12 +2,12 @@
  *
  * Layout (all integers int64 little-endian, all doubles their binary64 bit
  * pattern as uint64 little-endian, strings as a length then the bytes):
- *   "RTK6" | request hash (64 hex) | analysis | task | status
+ *   "RTK5" | request hash (64 hex) | analysis | task | status
  *   | error: code, where, msg, field, t, speed, whirl
  *   | n_poincare, poincare[], regime, period, p2p, section_revs, forcing_periodic,
  *     contact_fraction, max_normal_force
  *   | n_bins, amp[], bin_order
- *   | n_modes, modes[] (freq, zeta, whirl, zeta_floor), n_vecs, vecs[]
+ *   | n_modes, modes[] (freq, zeta, whirl), n_vecs, vecs[]
  *   | steps, newton_iterations
  *   | n_lyapunov, lyapunov[], lyapunov_error[], regime_heuristic,
  *     period_heuristic, regime_by_lyapunov
@@ -32,7 +32,7 @@
 #include "api/internal.h"
 #include "api/task_io.h"
 
-#define MAGIC "RTK6"   /* RTK5 had no Campbell zeta floor, RTK4 no transient protocol, RTK3 no dampers, RTK2 no Lyapunov exponents */
+#define MAGIC "RTK5"   /* RTK4 had no transient protocol, RTK3 no dampers, RTK2 no Lyapunov exponents */
 #define MAGIC_LEN 4
 #define HASH_LEN 64
 /* bounds a malformed blob cannot exceed (far above any real task) */
@@ -153,7 +153,6 @@ api_status api_job_task_export(const api_job *job, int i, char **blob, size_t *l
         put_real(&w, r->modes[k].freq);
         put_real(&w, r->modes[k].zeta);
         put_real(&w, r->modes[k].whirl);
-        put_real(&w, r->modes[k].zeta_floor);
     }
     put_int(&w, (long long)n_vecs);
     if (n_vecs)
@@ -321,7 +320,6 @@ api_status api_job_task_import(api_job *job, int i, const char *blob, size_t len
             t.modes[k].freq = get_real(&r);
             t.modes[k].zeta = get_real(&r);
             t.modes[k].whirl = get_real(&r);
-            t.modes[k].zeta_floor = get_real(&r);
         }
     }
     int dof = rotor_system_dof(rotor_sweep_system(job->sweep));

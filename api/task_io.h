@@ -12,7 +12,7 @@
  * response job (one task) and a continuation sweep (each task needs the
  * previous one's end state) run where their document is written.
  *
- * The blob is portable between hosts of any byte order: a magic "RTK6",
+ * The blob is portable between hosts of any byte order: a magic "RTK5",
  * then 64-bit little-endian integers and IEEE-754 binary64 bit patterns.
  */
 #ifndef API_TASK_IO_H

@@ -113,14 +113,16 @@ typedef struct rotor_campbell_mode {
     double freq;        /* damped natural frequency Im(lambda) [rad/s] */
     double zeta;        /* damping ratio -Re(lambda)/|lambda| */
     double whirl;       /* sum Im(X conj(Y)) normalised to [-1, 1]; > 0 forward */
-    double zeta_floor;  /* |zeta| at or under this may be rounding: the
-                           larger of ROTOR_THRESHOLD_ZETA_FLOOR and
-                           eps rho^2 / |lambda|^2, rho the largest |lambda|
-                           of the eigenproblem (M^-1 K is formed in it) */
 } rotor_campbell_mode;
 
-/* |zeta| at or under this is no sign: an undamped mode's rounding. */
+/* A stability threshold's ends (rotor_campbell_track): |zeta| at or under
+ * ROTOR_THRESHOLD_ZETA_FLOOR is no sign; above it a zeta within
+ * ROTOR_THRESHOLD_ROUNDING times its measured rounding is none either,
+ * and, where no measurement is left in the budget, one under
+ * ROTOR_THRESHOLD_UNMEASURED. */
 #define ROTOR_THRESHOLD_ZETA_FLOOR 1e-9
+#define ROTOR_THRESHOLD_ROUNDING 10.0
+#define ROTOR_THRESHOLD_UNMEASURED 1e-5
 
 /* The damping ratio above which a Campbell root is dropped by default
  * (docs/model.md s10: the beta K term overdamps the high shaft modes). */
@@ -391,7 +393,6 @@ typedef struct rotor_campbell {
     double *speeds;                 /* n_speeds */
     double *freq, *zeta, *whirl;    /* n_branches x n_speeds; NAN where the
                                        branch has no mode at that speed */
-    double *zeta_floor;             /* n_branches x n_speeds: the modes' zeta_floor */
     int *forward;                   /* per branch: 1 forward, 0 backward */
     int n_crossings;
     rotor_crossing *crossings;      /* 1x crossings, sorted by speed */
@@ -423,8 +424,8 @@ typedef struct rotor_campbell {
  * greedy), labels each branch by the sign of its mean whirl indicator and
  * finds the crossings with the 1x line and with each spool's line
  * (docs/model.md s12), then the branches' stability thresholds (where zeta
- * changes sign between two sweep speeds, both beyond their zeta_floor;
- * refined after the crossings while the budget lasts).  Allocates: free with rotor_campbell_free. */
+ * changes sign between two sweep speeds whose zeta are more than their
+ * rounding; refined after the crossings while the budget lasts).  Allocates: free with rotor_campbell_free. */
 rotor_status rotor_campbell_track(const rotor_sweep *sw, rotor_campbell *out, rotor_error *err);
 void rotor_campbell_free(rotor_campbell *c);
 

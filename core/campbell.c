@@ -4,7 +4,6 @@
 #include "core/internal.h"
 
 #include <complex.h>
-#include <float.h>
 #include <lapacke.h>
 #include <math.h>
 #include <stdlib.h>
@@ -67,9 +66,6 @@ rotor_status rotor_campbell_point(const rotor_system *sys, double speed,
                         "eigenproblem failed at %g rad/s", speed);
         goto done;
     }
-    double rho = 0;   /* the spectral radius: the scale of M^-1 K's rounding */
-    for (int j = 0; j < N; j++)
-        rho = fmax(rho, hypot(wr[j], wi[j]));
     int cnt = 0;
     for (int j = 0; j < N; j++) {
         if (!(wi[j] > 0))
@@ -89,9 +85,8 @@ rotor_status rotor_campbell_point(const rotor_system *sys, double speed,
             num += b * c - a * d;                                       /* Im(X conj Y) */
             den += 0.5 * (a * a + b * b + c * c + d * d);
         }
-        tmp[cnt].mode = (rotor_campbell_mode){
-            .freq = wi[j], .zeta = zeta, .whirl = den > 0 ? num / den : 0,
-            .zeta_floor = fmax(ROTOR_THRESHOLD_ZETA_FLOOR, DBL_EPSILON * rho * rho / (mag * mag))};
+        tmp[cnt].mode = (rotor_campbell_mode){.freq = wi[j], .zeta = zeta,
+                                              .whirl = den > 0 ? num / den : 0};
         tmp[cnt].col = j;
         cnt++;
     }
@@ -120,6 +115,69 @@ done:
     return st;
 }
 
+rotor_status campbell_roots_cholesky(const rotor_system *sys, double speed,
+                                     const rotor_maneuver *mv, double complex *roots,
+                                     int *n_roots, rotor_error *err)
+{
+    int n = sys->n, N = 2 * n;
+    *n_roots = 0;
+    rotor_status st = ROTOR_OK;
+    double *K = dense_alloc(n, n), *D = dense_alloc(n, n), *L = dense_alloc(n, n),
+           *A = dense_alloc(N, N), *wr = dense_alloc(N, 1), *wi = dense_alloc(N, 1);
+    if (!K || !D || !L || !A || !wr || !wi) {
+        st = rotor_fail(err, ROTOR_ENOMEM, "campbell_roots_cholesky", "out of memory");
+        goto done;
+    }
+    system_linearised(sys, mv, speed, K, D);
+    memcpy(L, sys->M, sizeof(double) * (size_t)n * n);
+    if (LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'L', n, L, n) != 0) {
+        st = rotor_fail(err, ROTOR_ESINGULAR, "campbell_roots_cholesky", "mass matrix singular");
+        goto done;
+    }
+    /* K~ = L^-1 K L^-T: L X = K, then K~ L^T = X, i.e. L K~^T = X^T */
+    double *mats[2] = {K, D};
+    for (int m = 0; m < 2; m++) {
+        double *X = mats[m];
+        if (LAPACKE_dtrtrs(LAPACK_ROW_MAJOR, 'L', 'N', 'N', n, n, L, n, X, n) != 0)
+            goto singular;
+        for (int i = 0; i < n; i++)
+            for (int j = i + 1; j < n; j++) {
+                double t = X[i * n + j];
+                X[i * n + j] = X[j * n + i];
+                X[j * n + i] = t;
+            }
+        if (LAPACKE_dtrtrs(LAPACK_ROW_MAJOR, 'L', 'N', 'N', n, n, L, n, X, n) != 0)
+            goto singular;
+        /* X now holds (L^-1 K L^-T)^T; A takes it transposed back below */
+    }
+    for (int i = 0; i < n; i++) {
+        A[i * N + n + i] = 1;
+        for (int j = 0; j < n; j++) {
+            A[(n + i) * N + j] = -K[j * n + i];
+            A[(n + i) * N + n + j] = -D[j * n + i];
+        }
+    }
+    if (LAPACKE_dgeev(LAPACK_ROW_MAJOR, 'N', 'N', N, A, N, wr, wi, NULL, 1, NULL, 1) != 0) {
+        st = rotor_fail(err, ROTOR_ESINGULAR, "campbell_roots_cholesky",
+                        "eigenproblem failed at %g rad/s", speed);
+        goto done;
+    }
+    for (int j = 0; j < N; j++)
+        if (wi[j] > 0)
+            roots[(*n_roots)++] = wr[j] + I * wi[j];
+    goto done;
+singular:
+    st = rotor_fail(err, ROTOR_ESINGULAR, "campbell_roots_cholesky", "mass matrix singular");
+done:
+    free(K);
+    free(D);
+    free(L);
+    free(A);
+    free(wr);
+    free(wi);
+    return st;
+}
+
 void rotor_campbell_free(rotor_campbell *c)
 {
     if (!c)
@@ -131,7 +189,6 @@ void rotor_campbell_free(rotor_campbell *c)
     free(c->speeds);
     free(c->freq);
     free(c->zeta);
-    free(c->zeta_floor);
     free(c->whirl);
     free(c->forward);
     free(c->crossings);
@@ -203,20 +260,20 @@ static double root_g(double ratio, double x, double freq, double zeta)
     return isnan(ratio) ? zeta : freq - ratio * x;
 }
 
-/* Branch b's root of root_g between sweep speeds s and s + 1 by regula
- * falsi; 1 with the best trial in *out when refined. */
-static int refine_root(refiner *rf, int b, int s, double ratio, root_trial *out)
+/* Branch b's root of root_g between sweep speeds s and s_end > s by
+ * regula falsi; 1 with the best trial in *out when refined. */
+static int refine_root(refiner *rf, int b, int s, int s_end, double ratio, root_trial *out)
 {
     const rotor_campbell *c = rf->c;
     int ns = c->n_speeds;
     size_t len = 2 * (size_t)rf->n;
-    double a = c->speeds[s], z = c->speeds[s + 1];
-    double fa = c->freq[(size_t)b * ns + s], fz = c->freq[(size_t)b * ns + s + 1];
+    double a = c->speeds[s], z = c->speeds[s_end];
+    double fa = c->freq[(size_t)b * ns + s], fz = c->freq[(size_t)b * ns + s_end];
     double ga = root_g(ratio, a, fa, c->zeta[(size_t)b * ns + s]);
-    double gz = root_g(ratio, z, fz, c->zeta[(size_t)b * ns + s + 1]);
+    double gz = root_g(ratio, z, fz, c->zeta[(size_t)b * ns + s_end]);
     double *ref_a = rf->ref, *ref_z = rf->ref + len;
     memcpy(ref_a, branch_vector(rf, b, s), sizeof(double) * len);
-    memcpy(ref_z, branch_vector(rf, b, s + 1), sizeof(double) * len);
+    memcpy(ref_z, branch_vector(rf, b, s_end), sizeof(double) * len);
     double best = INFINITY, span = fabs(fz - fa);
     int side = 0;
     for (int it = 0; it < REFINE_MAX_EVALS && rf->left > 0; it++) {
@@ -325,7 +382,7 @@ static int find_crossings(rotor_campbell *c, refiner *rf, double ratio, rotor_cr
             x->zeta = z0 + u * (z1 - z0);
             x->forward = c->forward[b];
             root_trial t = {0};
-            x->refined = refine_root(rf, b, s, ratio, &t);
+            x->refined = refine_root(rf, b, s, s + 1, ratio, &t);
             if (x->refined) {
                 x->speed = t.speed;
                 x->whirl = t.whirl;
@@ -363,15 +420,13 @@ rotor_status rotor_campbell_track(const rotor_sweep *sw, rotor_campbell *out, ro
     out->speeds = malloc(sizeof(double) * (size_t)(ns > 0 ? ns : 1));
     out->freq = malloc(sizeof(double) * cells);
     out->zeta = malloc(sizeof(double) * cells);
-    out->zeta_floor = malloc(sizeof(double) * cells);
     out->whirl = malloc(sizeof(double) * cells);
     out->forward = calloc((size_t)(nb > 0 ? nb : 1), sizeof(int));
     double *last = malloc(sizeof(double) * 2 * (size_t)n * (size_t)(nb > 0 ? nb : 1));
     int *taken = malloc(sizeof(int) * (size_t)(n * 2 + 1));
     int *done = malloc(sizeof(int) * (size_t)(nb + 1));
     int *pick = malloc(sizeof(int) * cells);
-    if (!out->speeds || !out->freq || !out->zeta || !out->zeta_floor || !out->whirl ||
-        !out->forward || !last ||
+    if (!out->speeds || !out->freq || !out->zeta || !out->whirl || !out->forward || !last ||
         !taken || !done || !pick) {
         free(last);
         free(taken);
@@ -381,7 +436,7 @@ rotor_status rotor_campbell_track(const rotor_sweep *sw, rotor_campbell *out, ro
         return rotor_fail(err, ROTOR_ENOMEM, "rotor_campbell_track", "out of memory");
     }
     for (size_t i = 0; i < cells; i++) {
-        out->freq[i] = out->zeta[i] = out->zeta_floor[i] = out->whirl[i] = NAN;
+        out->freq[i] = out->zeta[i] = out->whirl[i] = NAN;
         pick[i] = -1;
     }
     for (int s = 0; s < ns; s++)
@@ -431,7 +486,6 @@ rotor_status rotor_campbell_track(const rotor_sweep *sw, rotor_campbell *out, ro
             pick[c] = bm;
             out->freq[c] = r->modes[bm].freq;
             out->zeta[c] = r->modes[bm].zeta;
-            out->zeta_floor[c] = r->modes[bm].zeta_floor;
             out->whirl[c] = r->modes[bm].whirl;
             memcpy(last + (size_t)bb * 2 * n, r->vecs + (size_t)bm * 2 * n,
                    sizeof(double) * 2 * (size_t)n);
@@ -463,7 +517,10 @@ rotor_status rotor_campbell_track(const rotor_sweep *sw, rotor_campbell *out, ro
         st = rotor_fail(err, ROTOR_ENOMEM, "rotor_campbell_track", "out of memory");
     } else {
         st = campbell_lines(sw, out, &rf, err);
-        if (st == ROTOR_OK && find_thresholds(out, &rf) != 0) {
+        /* (a critical speed map's points are undamped and keep only their
+         * crossings) */
+        if (st == ROTOR_OK && cfg->analysis != ROTOR_ANALYSIS_CRITICAL_MAP &&
+            find_thresholds(out, &rf) != 0) {
             rotor_campbell_free(out);
             st = rotor_fail(err, ROTOR_ENOMEM, "rotor_campbell_track", "out of memory");
         }
@@ -542,67 +599,134 @@ static int threshold_cmp(const void *a, const void *b)
     return x < y ? -1 : x > y ? 1 : 0;
 }
 
-/* Each branch's stability thresholds: between two of its speeds s0 < s1
- * whose zeta have opposite signs beyond their zeta_floor with none but
- * zeros (|zeta| under theirs) between them.  Next to each other: the
- * linear interpolation, refined by a root find on zeta while rf lasts;
- * with zeros between: the zeros' mean speed.  0, or -1 on OOM. */
+/* The roots in Cholesky coordinates at each sweep speed, computed when
+ * first asked for. */
+typedef struct rounding_cache {
+    int *state;              /* per speed: 0 not yet, 1 computed, -1 failed */
+    int *n_roots;
+    double complex *roots;   /* speed x DOF */
+} rounding_cache;
+
+/* Is branch b's zeta at speed s no more than rounding?  At or under
+ * ROTOR_THRESHOLD_ZETA_FLOOR it is.  Above, the same root in Cholesky
+ * coordinates at that speed (one more eigenproblem, once per speed, from
+ * rf's budget) measures its rounding: rounding within
+ * ROTOR_THRESHOLD_ROUNDING times the two's difference; with the budget
+ * gone, under ROTOR_THRESHOLD_UNMEASURED. */
+static int zeta_is_rounding(const rotor_campbell *c, refiner *rf, rounding_cache *rc, int b,
+                            int s)
+{
+    size_t cell = (size_t)b * (size_t)c->n_speeds + (size_t)s;
+    double z = c->zeta[cell], f = c->freq[cell];
+    if (fabs(z) <= ROTOR_THRESHOLD_ZETA_FLOOR)
+        return 1;
+    if (!(fabs(z) < 1))
+        return 0;   /* no oscillation: far from any rounding */
+    if (rc->state[s] == 0 && rf->left > 0) {
+        rotor_error e;
+        rf->left--;
+        rc->state[s] = sweep_campbell_roots_at(rf->sw, c->speeds[s], rc->roots + (size_t)s * rf->n,
+                                               &rc->n_roots[s], &e) == ROTOR_OK &&
+                               rc->n_roots[s] > 0
+                           ? 1
+                           : -1;
+    }
+    if (rc->state[s] != 1)
+        return fabs(z) < ROTOR_THRESHOLD_UNMEASURED;
+    double complex lam = -z * f / sqrt(1 - z * z) + I * f, best = 0;
+    double dist = INFINITY;
+    for (int k = 0; k < rc->n_roots[s]; k++) {
+        double complex r = rc->roots[(size_t)s * rf->n + k];
+        if (cabs(r - lam) < dist) {
+            dist = cabs(r - lam);
+            best = r;
+        }
+    }
+    return fabs(z) <= ROTOR_THRESHOLD_ROUNDING * fabs(-creal(best) / cabs(best) - z);
+}
+
+/* A threshold of branch b between speeds s0 < s1 (zeta z0, z1 of opposite
+ * signs): the linear interpolation of zeta between them, refined by a
+ * root find on zeta while rf lasts.  0, or -1 on OOM. */
+static int add_threshold(rotor_campbell *c, refiner *rf, int *cap, int b, int s0, int s1)
+{
+    int ns = c->n_speeds;
+    if (c->n_thresholds == *cap) {
+        int nc = *cap ? 2 * *cap : 4;
+        rotor_threshold *p = realloc(c->thresholds, sizeof *p * (size_t)nc);
+        if (!p)
+            return -1;
+        c->thresholds = p;
+        *cap = nc;
+    }
+    const double *z = c->zeta + (size_t)b * ns, *f = c->freq + (size_t)b * ns,
+                 *w = c->whirl + (size_t)b * ns;
+    double u = z[s0] / (z[s0] - z[s1]);
+    rotor_threshold *t = &c->thresholds[c->n_thresholds++];
+    *t = (rotor_threshold){.branch = b, .forward = c->forward[b], .unstable_above = z[s0] > 0,
+                           .speed = c->speeds[s0] + u * (c->speeds[s1] - c->speeds[s0]),
+                           .freq = f[s0] + u * (f[s1] - f[s0]),
+                           .whirl = w[s0] + u * (w[s1] - w[s0])};
+    root_trial r = {0};
+    if ((t->refined = refine_root(rf, b, s0, s1, NAN, &r))) {
+        t->speed = r.speed;
+        t->freq = r.freq;
+        t->whirl = r.whirl;
+    }
+    return 0;
+}
+
+/* Each branch's stability thresholds: where zeta changes sign between two
+ * speeds whose zeta are more than rounding, with only rounding between.
+ * The rounding is measured only where a sign change needs it: the scan
+ * keeps the run of same-signed values since the last accepted one; a value
+ * of the other sign is checked, then the run from its latest end back, and
+ * the first of them that is no rounding closes the bracket.  0, or -1 on
+ * OOM. */
 static int find_thresholds(rotor_campbell *c, refiner *rf)
 {
-    int nb = c->n_branches, ns = c->n_speeds, cap = 0;
+    int nb = c->n_branches, ns = c->n_speeds, cap = 0, st = 0;
     c->n_thresholds = 0;
     c->thresholds = NULL;
-    for (int b = 0; b < nb; b++) {
-        int s0 = -1;
-        for (int s1 = 0; s1 < ns; s1++) {
-            double z1 = c->zeta[(size_t)b * ns + s1];
-            if (isnan(z1)) {
-                s0 = -1;   /* the branch has no mode here */
+    size_t nsp = (size_t)(ns > 0 ? ns : 1);
+    rounding_cache rc = {calloc(nsp, sizeof(int)), calloc(nsp, sizeof(int)),
+                         malloc(sizeof(double complex) * nsp * (size_t)(rf->n > 0 ? rf->n : 1))};
+    int *run = malloc(sizeof(int) * nsp);
+    if (!rc.state || !rc.n_roots || !rc.roots || !run) {
+        st = -1;
+        goto done;
+    }
+    for (int b = 0; b < nb && st == 0; b++) {
+        const double *z = c->zeta + (size_t)b * ns;
+        int n_run = 0;   /* same-signed speeds since the last sign change */
+        for (int s = 0; s < ns && st == 0; s++) {
+            if (isnan(z[s])) {
+                n_run = 0;   /* the branch has no mode here */
                 continue;
             }
-            if (fabs(z1) <= c->zeta_floor[(size_t)b * ns + s1])
+            if (fabs(z[s]) <= ROTOR_THRESHOLD_ZETA_FLOOR)
                 continue;
-            double z0 = s0 >= 0 ? c->zeta[(size_t)b * ns + s0] : z1;
-            int prev = s0;
-            s0 = s1;
-            if ((z0 > 0) == (z1 > 0))
+            if (n_run == 0 || (z[s] > 0) == (z[run[0]] > 0)) {
+                run[n_run++] = s;
                 continue;
-            if (c->n_thresholds == cap) {
-                cap = cap ? 2 * cap : 4;
-                rotor_threshold *p = realloc(c->thresholds, sizeof *p * (size_t)cap);
-                if (!p)
-                    return -1;
-                c->thresholds = p;
             }
-            rotor_threshold *t = &c->thresholds[c->n_thresholds++];
-            *t = (rotor_threshold){.branch = b, .forward = c->forward[b],
-                                   .unstable_above = z0 > 0};
-            if (s1 == prev + 1) {
-                double u = z0 / (z0 - z1);
-                const double *f = c->freq + (size_t)b * ns, *w = c->whirl + (size_t)b * ns;
-                t->speed = c->speeds[prev] + u * (c->speeds[s1] - c->speeds[prev]);
-                t->freq = f[prev] + u * (f[s1] - f[prev]);
-                t->whirl = w[prev] + u * (w[s1] - w[prev]);
-                root_trial r = {0};
-                if ((t->refined = refine_root(rf, b, prev, NAN, &r))) {
-                    t->speed = r.speed;
-                    t->freq = r.freq;
-                    t->whirl = r.whirl;
-                }
-            } else {
-                int k = 0;
-                for (int q = prev + 1; q < s1; q++, k++) {
-                    t->speed += c->speeds[q];
-                    t->freq += c->freq[(size_t)b * ns + q];
-                    t->whirl += c->whirl[(size_t)b * ns + q];
-                }
-                t->speed /= k;
-                t->freq /= k;
-                t->whirl /= k;
-            }
+            if (zeta_is_rounding(c, rf, &rc, b, s))
+                continue;
+            int k = n_run - 1;
+            while (k >= 0 && zeta_is_rounding(c, rf, &rc, b, run[k]))
+                k--;
+            if (k >= 0)
+                st = add_threshold(c, rf, &cap, b, run[k], s);
+            run[0] = s;
+            n_run = 1;
         }
     }
     if (c->n_thresholds > 0)
         qsort(c->thresholds, (size_t)c->n_thresholds, sizeof *c->thresholds, threshold_cmp);
-    return 0;
+done:
+    free(rc.state);
+    free(rc.n_roots);
+    free(rc.roots);
+    free(run);
+    return st;
 }

@@ -276,6 +276,17 @@ rotor_status sweep_phasor_at(const rotor_sweep *sw, double value, int line, int 
  * bound: what rotor_campbell_track refines a crossing with. */
 rotor_status sweep_campbell_at(const rotor_sweep *sw, double speed, rotor_campbell_mode *modes,
                                double *vecs, int *n_modes, rotor_error *err);
+/* The same roots (Im > 0, unordered; *n_roots of them, at most DOF) in
+ * the Cholesky coordinates y = L^T q of M = L L^T, whose system
+ * [0 I; -L^-1 K L^-T, -L^-1 D L^-T] is formed and reduced with other
+ * roundings: the difference from rotor_campbell_point's measures theirs
+ * (core/campbell.c). */
+rotor_status campbell_roots_cholesky(const rotor_system *sys, double speed,
+                                     const rotor_maneuver *mv, double _Complex *roots,
+                                     int *n_roots, rotor_error *err);
+/* campbell_roots_cholesky at one of the sweep's speeds (or another). */
+rotor_status sweep_campbell_roots_at(const rotor_sweep *sw, double speed, double _Complex *roots,
+                                     int *n_roots, rotor_error *err);
 /* The sweep's configuration. */
 const rotor_sweep_config *sweep_config(const rotor_sweep *sw);
 

@@ -355,6 +355,20 @@ rotor_status sweep_campbell_at(const rotor_sweep *sw, double speed, rotor_campbe
     return st;
 }
 
+rotor_status sweep_campbell_roots_at(const rotor_sweep *sw, double speed, double _Complex *roots,
+                                     int *n_roots, rotor_error *err)
+{
+    *n_roots = 0;
+    rotor_point p;
+    rotor_system *own;
+    const rotor_system *sys;
+    rotor_status st = point_at(sw, speed, NULL, &p, &own, &sys, err);
+    if (st == ROTOR_OK)
+        st = campbell_roots_cholesky(sys, p.run.speed, &p.run.maneuver, roots, n_roots, err);
+    rotor_system_free(own);
+    return st;
+}
+
 rotor_status sweep_phasor_at(const rotor_sweep *sw, double value, int line, int node,
                              double ph[4], rotor_error *err)
 {

@@ -16,6 +16,9 @@ Checked through build/rotor run:
   and a threshold is not an interpolation between a 100 rad/s grid's
   speeds (the interpolation is checked to be off by more);
 - the paper's own Campbell (ball bearings) and an undamped rotor have none;
+- a fine mesh (128 elements), whose roots' error bounds are far above
+  their rounding: a mildly unstable mode is found, where the 4-element
+  mesh has it;
 - the CSV table campbell_thresholds holds the document's numbers.
 
 Stdlib only; prints "N passed, N failed" last.
@@ -116,6 +119,41 @@ def test_stable_and_undamped_rotors_have_none():
     zmax = max(abs(z) for m in und["modes"] for z in m["zeta"] if z is not None)
     check(und["stability_thresholds"] == [], (und["stability_thresholds"], zmax))
     print("measured: undamped rotor |zeta| up to %.1e (rounding), no threshold" % zmax)
+
+
+def refined_paper(nsub, beta_i):
+    """The paper rotor with each element cut into nsub and the shaft's
+    internal damping beta_i (docs/model.md s3)."""
+    paper = json.loads(subprocess.run([ROTOR, "preset", "paper"], capture_output=True,
+                                      check=True).stdout)
+    els = [dict(e, L=e["L"] / nsub) for e in paper["shaft"]["elements"] for _ in range(nsub)]
+    paper["shaft"]["elements"] = els
+    paper["shaft"]["internal_damping"] = beta_i
+    for part in ("disks", "bearings"):
+        for v in paper[part].values():
+            v["node"] = 1 + (v["node"] - 1) * nsub
+    return paper
+
+
+def test_fine_mesh_mildly_unstable_mode():
+    """128 elements (516 DOF) and Rayleigh damping: LAPACK's error bound
+    for the first forward root is above 6.7e-4 here, its measured rounding
+    4e-7.  On a 10 rad/s sweep that ends just past the threshold (last zeta
+    -3.7e-4) the threshold is found, at the 4-element mesh's speed to 2e-5
+    (the fine mesh's own rounding: zeta's over its slope)."""
+    sweep = {"from": 1330, "to": 1370, "step": 10}
+    coarse = rotor_result({"analysis": "campbell", "preset": "none",
+                           "model": refined_paper(1, 2e-4), "sweep": sweep})
+    fine = rotor_result({"analysis": "campbell", "preset": "none",
+                         "model": refined_paper(32, 2e-4), "sweep": sweep}, timeout=300)
+    tc, tf = coarse["campbell"]["stability_thresholds"], fine["campbell"]["stability_thresholds"]
+    zeta = fine["campbell"]["modes"][tf[0]["mode"]]["zeta"] if tf else None
+    print("measured: paper rotor, internal damping 2e-4 s: threshold %s rad/s at 4 elements, "
+          "%s at 128 (zeta over the sweep %s)" % (
+              [round(t["speed"], 4) for t in tc], [round(t["speed"], 4) for t in tf], zeta))
+    check(len(tc) == 1 and len(tf) == 1 and tf[0]["onset"] and tf[0]["whirl"] == "forward", tf)
+    check(zeta[-1] < 0 and abs(zeta[-1]) < 5e-4, zeta)
+    check(abs(tf[0]["speed"] / tc[0]["speed"] - 1) < 2e-5, (tf, tc))
 
 
 def test_csv_table_holds_the_documents_numbers():

@@ -422,8 +422,9 @@ static void test_cross_coupled_bearing_whirl_and_threshold(void **state)
  * the test fails without the root find).  A transposed cross term moves
  * the thresholds to the backward mode, and the test fails.  An undamped
  * rotor (zeta = 0 to rounding on every branch) has none: its rounding,
- * 4e-8 on this stiff shaft, is under the modes' zeta_floor (with a fixed
- * floor of 1e-9 it shows 6 thresholds, and the test fails). */
+ * 4e-8 on this stiff shaft, is measured at each sign change (taking every
+ * |zeta| above ROTOR_THRESHOLD_ZETA_FLOOR for a sign, it shows 6
+ * thresholds, and the test fails). */
 static rotor_sweep *threshold_sweep(double c, double q_peak, int refine_evals)
 {
     rotor_model m;
@@ -503,8 +504,8 @@ static void test_campbell_stability_thresholds(void **state)
     for (int i = 0; i < cf.n_branches * cf.n_speeds; i++)
         if (!isnan(cf.zeta[i]))
             zmax = fmax(zmax, fabs(cf.zeta[i]));
-    print_message("measured: undamped, |zeta| up to %.1e (rounding), floor %.1e: %d thresholds\n",
-                  zmax, cf.zeta_floor[0], cf.n_thresholds);
+    print_message("measured: undamped, |zeta| up to %.1e (rounding): %d thresholds\n", zmax,
+                  cf.n_thresholds);
     if (cf.n_thresholds != 0)
         fail_msg("undamped rotor: %d thresholds (|zeta| up to %.3g)", cf.n_thresholds, zmax);
     rotor_campbell_free(&cf);
