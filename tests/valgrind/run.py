@@ -5,8 +5,9 @@ indirect leaks count as errors; suppressions in tests/valgrind/rotor.supp):
   rotor preset paper; rotor validate (good, bad); rotor run (response,
   2-point sweep on 2 threads, a diverging run, the linear analyses: an
   unbalance response on two spools and one with separation margins, a
-  Campbell over a bearing table and one on conical elements, a critical
-  speed map, a frequency response with its peak); and rotord: start, submit a
+  Campbell over a bearing table, one on conical elements and one with
+  internal damping and its stability threshold, a response with it, a
+  critical speed map, a frequency response with its peak); and rotord: start, submit a
   small job, wait, fetch the result, a bad request, validate, metrics, an
   SSE stream, SIGTERM; it must exit 0.
 Each line: "PASS|FAIL name (exit code, seconds)"; the last "N passed, N failed".
@@ -65,6 +66,13 @@ CONICAL = {"analysis": "campbell", "preset": "none", "sweep": {"values": [0, 100
                                   for b, n in (("b1", 1), ("b2", 5))},
                      "damping": {"zeta1": 0.01, "zeta2": 0.02}, "g": 9.81,
                      "shaft_gravity": True}}
+# internal shaft damping: the paper rotor's first forward mode unstable
+# above 1362.8 rad/s, its threshold's ends checked against their measured
+# rounding; and a time response with it
+INTERNAL = {"analysis": "campbell", "model": {"shaft": {"internal_damping": 2e-4}},
+            "sweep": {"from": 1340, "to": 1370, "step": 10}}
+INTERNAL_RUN = {"analysis": "response", "speed": 1000, "solver": SOLVER,
+                "model": {"shaft": {"internal_damping": 2e-4}}}
 DIVERGE = {"analysis": "response", "speed": 2400, "rub": {"disk1": True, "disk2": True},
            "model": {"disks": {"disk1": {"rub": {"mu": 0.3}}}},
            "solver": {"transient_revs": 50, "record_revs": 16, "steps_per_rev": 64}}
@@ -178,6 +186,7 @@ def main():
         write(SWEEP), write(DIVERGE)
     unb, tab, crit, frq = write(UNBALANCE), write(TABLE), write(CRITICAL), write(FREQUENCY)
     mar, con = write(MARGINS), write(CONICAL)
+    inter, inrun = write(INTERNAL), write(INTERNAL_RUN)
     try:
         cli("rotor preset paper", ["preset", "paper"], 0)
         cli("rotor validate (good)", ["validate", req], 0)
@@ -198,9 +207,12 @@ def main():
             0)
         cli("rotor run Campbell on conical Timoshenko elements", ["run", con, "-o", os.devnull],
             0)
+        cli("rotor run Campbell with internal damping, its stability threshold",
+            ["run", inter, "-o", os.devnull], 0)
+        cli("rotor run response with internal damping", ["run", inrun, "-o", os.devnull], 0)
         daemon_session()
     finally:
-        for f in (req, bad, sweep, div, unb, tab, crit, frq, mar, con):
+        for f in (req, bad, sweep, div, unb, tab, crit, frq, mar, con, inter, inrun):
             os.unlink(f)
     failed = results.count(False)
     print("%d passed, %d failed" % (len(results) - failed, failed))
