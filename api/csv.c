@@ -801,6 +801,45 @@ static table_status table_campbell_shapes(FILE *f, const json_t *doc)
     return TABLE_OK;
 }
 
+/* campbell_support_shapes: crossing, speed [rad/s], whirl, node, z [m],
+ * x_re, x_im, y_re, y_im, major, whirl_index.  One row per 1x crossing and
+ * ring or casing of its mode shape (campbell.support_nodes; none without
+ * them). */
+static table_status table_campbell_support_shapes(FILE *f, const json_t *doc)
+{
+    const json_t *c = json_object_get(doc, "campbell");
+    if (!json_is_object(c))
+        return TABLE_ABSENT;
+    if (!f)
+        return TABLE_OK;
+    static const char *const cols[] = {"x_re", "x_im", "y_re", "y_im", "major", "whirl_index"};
+    fputs("crossing,speed [rad/s],whirl,node,z [m],x_re,x_im,y_re,y_im,major,whirl_index\n", f);
+    const json_t *nodes = array_member(c, "support_nodes"), *x, *nd;
+    size_t i, k;
+    json_array_foreach(array_member(c, "crossings"), i, x) {
+        const json_t *sh = json_object_get(json_object_get(x, "shape"), "supports");
+        if (!json_is_object(sh))
+            continue;
+        json_array_foreach(nodes, k, nd) {
+            fprintf(f, "%zu", i);
+            sep(f);
+            put_json(f, json_object_get(x, "speed"));
+            sep(f);
+            put_text(f, str_member(x, "whirl"));
+            sep(f);
+            put_text(f, str_member(nd, "node"));
+            sep(f);
+            put_json(f, json_object_get(nd, "z"));
+            for (size_t q = 0; q < sizeof cols / sizeof cols[0]; q++) {
+                sep(f);
+                put_json(f, json_array_get(array_member(sh, cols[q]), k));
+            }
+            eol(f);
+        }
+    }
+    return TABLE_OK;
+}
+
 /* A resonance peak's columns after its node: its value (member `at`),
  * amplitude, the half-power values, amplification factor and refined; with
  * margins, its separation margin, the one required and whether it meets it
@@ -1124,6 +1163,7 @@ static const struct {
     {"unbalance_peaks", table_unbalance_peaks}, {"campbell_shapes", table_campbell_shapes},
     {"campbell_crossings", table_campbell_crossings},
     {"campbell_thresholds", table_campbell_thresholds},
+    {"campbell_support_shapes", table_campbell_support_shapes},
     {"critical_speed_map", table_critical_map},
     {"support_intersections", table_support_intersections},
     {"frequency_response", table_frequency},

@@ -882,17 +882,38 @@ static void append_failures(builder *b, json_t *failures, const rotor_sweep *sw)
  * x there); each node's
  * semi-major axis and whirl index as in the unbalance response. */
 /* The x and y phasors {x re, x im, y re, y im} of eigenvector v (interleaved
- * re, im per DOF) at node k of shaft s, times scale. */
-static void node_phasors(const rotor_system *sys, const double *v, int s, int k,
-                         double complex scale, double ph[4])
+ * re, im per DOF) at DOF pair d, times scale. */
+static void dof_phasors(const double *v, int d, double complex scale, double ph[4])
 {
-    int d = rotor_dof_node(sys, s, k);
     double complex X = (v[2 * d] + I * v[2 * d + 1]) * scale,
                    Y = (v[2 * d + 2] + I * v[2 * d + 3]) * scale;
     ph[0] = creal(X);
     ph[1] = cimag(X);
     ph[2] = creal(Y);
     ph[3] = cimag(Y);
+}
+
+/* ... at node k of shaft s. */
+static void node_phasors(const rotor_system *sys, const double *v, int s, int k,
+                         double complex scale, double ph[4])
+{
+    dof_phasors(v, rotor_dof_node(sys, s, k), scale, ph);
+}
+
+/* The support bodies a mode shape lists after the shaft nodes, in the
+ * order of campbell.support_nodes: each ball bearing's outer ring, then
+ * each casing; their x DOF into dof (at most ROTOR_MAX_BEARINGS +
+ * ROTOR_MAX_CASINGS), their count returned. */
+static int support_dofs(const rotor_system *sys, int *dof)
+{
+    const rotor_model *md = rotor_system_model(sys);
+    int n = 0;
+    for (int k = 0; k < md->n_bearings; k++)
+        if (rotor_dof_ring(sys, k) >= 0)
+            dof[n++] = rotor_dof_ring(sys, k);
+    for (int c = 0; c < md->n_casings; c++)
+        dof[n++] = rotor_dof_casing(sys, c);
+    return n;
 }
 
 static json_t *mode_shape(builder *b, const rotor_system *sys, const double *v)
@@ -936,6 +957,27 @@ static json_t *mode_shape(builder *b, const rotor_system *sys, const double *v)
             for (int c = 0; c < 6; c++)
                 append(b, col[c], num(b, val[c], "campbell.crossings.shape"));
         }
+    /* the rings and casings, in the shaft nodes' scale (what the
+     * supports move in the mode; they do not set the scale) */
+    int sd[ROTOR_MAX_BEARINGS + ROTOR_MAX_CASINGS], ns = support_dofs(sys, sd);
+    if (ns == 0)
+        return o;
+    json_t *sup = new_object(b), *sc[6];
+    set(b, o, "supports", sup);
+    for (int c = 0; c < 6; c++) {
+        sc[c] = new_array(b);
+        if (sup)
+            set(b, sup, keys[c], sc[c]);
+        else
+            json_decref(sc[c]);
+    }
+    for (int i = 0; sup && i < ns; i++) {
+        double val[6];
+        dof_phasors(v, sd[i], scale, val);
+        val[4] = rotor_orbit_ellipse(val, NULL, &val[5]);
+        for (int c = 0; c < 6; c++)
+            append(b, sc[c], num(b, val[c], "campbell.crossings.shape.supports"));
+    }
     return o;
 }
 
@@ -953,6 +995,42 @@ static json_t *shape_nodes(builder *b, const rotor_model *md)
             set(b, o, "shaft_node", json_integer(k));
             set(b, o, "z", num(b, rotor_model_node_z(md, s, k), "campbell.shape_nodes"));
         }
+    return arr;
+}
+
+/* The support bodies a mode shape lists (support_dofs' order): node (the
+ * output node name: "<bearing>.ring", or the casing's), ring (its bearing)
+ * or casing, z [m]; NULL when the model has none. */
+static json_t *support_nodes(builder *b, const rotor_system *sys)
+{
+    const rotor_model *md = rotor_system_model(sys);
+    int sd[ROTOR_MAX_BEARINGS + ROTOR_MAX_CASINGS];
+    if (support_dofs(sys, sd) == 0)
+        return NULL;
+    json_t *arr = new_array(b);
+    char name[ROTOR_NAME_LEN + 8];
+    for (int k = 0; arr && k < md->n_bearings; k++) {
+        if (rotor_dof_ring(sys, k) < 0)
+            continue;
+        const rotor_bearing *br = &md->bearings[k];
+        json_t *o = new_object(b);
+        append(b, arr, o);
+        if (!o)
+            return arr;
+        snprintf(name, sizeof name, "%s.ring", br->name);
+        set(b, o, "node", json_string(name));
+        set(b, o, "ring", json_string(br->name));
+        set(b, o, "z", num(b, rotor_model_node_z(md, br->shaft, br->node), "campbell.support_nodes"));
+    }
+    for (int c = 0; arr && c < md->n_casings; c++) {
+        json_t *o = new_object(b);
+        append(b, arr, o);
+        if (!o)
+            return arr;
+        set(b, o, "node", json_string(md->casings[c].name));
+        set(b, o, "casing", json_string(md->casings[c].name));
+        set(b, o, "z", num(b, md->casings[c].z, "campbell.support_nodes"));
+    }
     return arr;
 }
 
@@ -1076,6 +1154,9 @@ static void campbell_section(builder *b, json_t *doc, const api_job *job, json_t
     }
     const rotor_system *sys = rotor_sweep_system(sw);
     set(b, o, "shape_nodes", shape_nodes(b, rotor_system_model(sys)));
+    json_t *sn = support_nodes(b, sys);
+    if (sn)
+        set(b, o, "support_nodes", sn);
     const double *operating = job->req.has_operating ? job->req.operating : NULL;
     crossing_list(b, cross, c.crossings, c.n_crossings, &c, sys, operating);
     for (int i = 0; i < c.n_critical; i++)

@@ -33,9 +33,10 @@ static void usage(void)
                     "the result as CSV (T: orbit, spectrum, peaks, poincare, rub, bearings,\n"
                     "bifurcation, waterfall, campbell, regime_map, sfd, failures, continuation,\n"
                     "bifurcation_points, multipliers, lyapunov, unbalance_response,\n"
-                    "unbalance_peaks, campbell_shapes, campbell_crossings, campbell_thresholds,\n"
-                    "critical_speed_map, support_intersections, frequency_response,\n"
-                    "frequency_peaks; default the analysis's main table).\n");
+                    "unbalance_peaks, campbell_shapes, campbell_support_shapes,\n"
+                    "campbell_crossings, campbell_thresholds, critical_speed_map,\n"
+                    "support_intersections, frequency_response, frequency_peaks; default the\n"
+                    "analysis's main table).\n");
 }
 
 static double now_s(void)

@@ -1306,7 +1306,7 @@ function modeShapeChart(r) {
     return re < 0 ? -m : m;
   });
   const shafts = [...new Set(nodes.map(n => n.shaft))];
-  const series = [];
+  const series = [], points = [];
   xs.forEach((x, k) => {
     const y = signed(x.shape);
     shafts.forEach((sh, j) => {
@@ -1314,7 +1314,14 @@ function modeShapeChart(r) {
       series.push({ label: j ? null : `${fmt(x.speed)} rad/s`, x: idx.map(i => nodes[i].z), y: idx.map(i => y[i]),
         colour: PALETTE[k % PALETTE.length], dash: j ? '5 3' : 'none', group: `shape-${k}` });
     });
+    // the bearings' outer rings and the casings, points at their z in the same scale
+    const sn = c.support_nodes || [];
+    if (x.shape.supports && sn.length) {
+      points.push({ label: k ? null : 'rings, casings', x: sn.map(n => n.z), y: signed(x.shape.supports),
+        colour: PALETTE[k % PALETTE.length], points: true, group: `supports-${k}` });
+    }
   });
+  series.push(...points);
   return chart('mode-shapes', {
     title: 'Mode shapes at the critical speeds', xlabel: 'axial position z (m)',
     ylabel: 'semi-major axis, signed (largest = 1)', series, yrange: [-1.05, 1.05], height: 300,
@@ -1632,7 +1639,7 @@ function csvTables(r) {
     poincare: r.poincare || (r.periodic && r.periodic.poincare), rub: r.rub,
     bifurcation: r.bifurcation, waterfall: r.waterfall, campbell: r.campbell,
     campbell_shapes: r.campbell, campbell_crossings: r.campbell,
-    campbell_thresholds: r.campbell, regime_map: r.regime_map,
+    campbell_thresholds: r.campbell, campbell_support_shapes: r.campbell, regime_map: r.regime_map,
     sfd: r.sfd && Object.keys(r.sfd).length, failures: sweepOf(r),
     continuation: r.continuation, bifurcation_points: r.continuation,
     multipliers: r.periodic || r.continuation,

@@ -193,10 +193,12 @@ async function main() {
     const shapes = await page.$eval('#plots svg[data-kind=mode-shapes]', s => ({ series: s.dataset.series,
       legend: [...s.querySelectorAll('.legend-label')].map(t => t.textContent),
       groups: [...s.querySelectorAll('[data-group]')].map(g => g.dataset.group) }));
-    check('with the mode shape at each critical speed (one curve per forward crossing, named by its speed)',
-      shapes.series === '3' && shapes.legend.length === 3 && shapes.legend.every(l => / rad\/s$/.test(l)) &&
-      ['579', '1715', '2915'].every((c, i) => shapes.legend[i].startsWith(c)) &&
-      ['shape-0', 'shape-1', 'shape-2'].every(g => shapes.groups.includes(g)), JSON.stringify(shapes));
+    check('with the mode shape at each critical speed (one curve per forward crossing, named by its speed, ' +
+      'and its rings\' points)',
+      shapes.series === '6' && shapes.legend.length === 4 && shapes.legend.slice(0, 3).every(l => / rad\/s$/.test(l)) &&
+      ['579', '1715', '2915'].every((c, i) => shapes.legend[i].startsWith(c)) && shapes.legend[3] === 'rings, casings' &&
+      ['shape-0', 'shape-1', 'shape-2', 'supports-0', 'supports-2'].every(g => shapes.groups.includes(g)),
+      JSON.stringify(shapes));
     // With an operating range, each critical speed's separation margin (API 617, AF = 1/(2ζ)).
     await page.fill('input[name="output.operating_min"]', '800');
     await page.fill('input[name="output.operating_max"]', '1500');

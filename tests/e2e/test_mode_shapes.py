@@ -17,7 +17,10 @@ isotropic bearings (simply supported, no disk):
   and y = -i x (forward) or +i x (backward);
 - on the paper rotor a crossing's shape does not depend on the sweep's
   grid, the conical pair's (two ends alike) included;
-- the CSV table campbell_shapes holds the document's numbers.
+- the CSV table campbell_shapes holds the document's numbers;
+- the rings and casings (campbell.support_nodes, each shape's supports):
+  a casing under a squeeze-film damper moves with the ring as its
+  equation says, in the shaft nodes' scale.
 
 Stdlib only; prints "N passed, N failed" last.
 """
@@ -153,6 +156,70 @@ def test_csv_table_is_the_document():
         check([float(v) for v in r[6:12]] == [x["shape"][key][k] for key in
                                               ("x_re", "x_im", "y_re", "y_im", "major",
                                                "whirl_index")], r)
+
+
+# the paper rotor with bearing1's ring on a 2-pi squeeze-film damper housed
+# in a casing: at rest the film is a linear damper C_f = pi mu R L^3 / c^3
+# (docs/supports.md s1) in parallel with the centring spring k_s
+SFD = {"R": 0.06477, "L": 0.02286, "c": 7.62e-5, "mu": 0.02797, "cavitation": "full",
+       "k": 2.5e7, "housing": "case"}
+CASE = {"m": 8.0, "kx": 4e7, "ky": 4e7, "cx": 900.0, "cy": 900.0, "z": 0.1}
+
+
+def test_supports_move_as_their_equations_say():
+    """campbell.support_nodes and each shape's `supports`: the rings and
+    casings in the shaft nodes' scale.  The casing's equation in a mode
+    of eigenvalue lambda (a 1x crossing: lambda = W (-zeta / sqrt(1 -
+    zeta^2) + i)) ties it to the ring:
+    (m lambda^2 + (c + C_f) lambda + k + k_s) X_case = (C_f lambda + k_s) X_ring,
+    in x and in y; checked at every refined crossing, to 1e-8."""
+    req = {"analysis": "campbell", "sweep": {"from": 0, "to": 3000, "step": 100},
+           "model": {"casings": {"case": CASE},
+                     "bearings": {"bearing1": {"ring": {"sfd": SFD}}}}}
+    doc = rotor_result(req)
+    c = doc["campbell"]
+    sn = c["support_nodes"]
+    check([n["node"] for n in sn] == ["bearing1.ring", "bearing2.ring", "case"] and
+          sn[0]["ring"] == "bearing1" and sn[2]["casing"] == "case" and sn[2]["z"] == CASE["z"], sn)
+    cf = math.pi * SFD["mu"] * SFD["R"] * SFD["L"] ** 3 / SFD["c"] ** 3
+    worst, n = 0.0, 0
+    for x in c["crossings"]:
+        if not x["refined"]:
+            continue
+        sup = x["shape"]["supports"]
+        w, z = x["speed"], x["zeta"]
+        lam = w * complex(-z / math.sqrt(1 - z * z), 1)
+        for a in ("x", "y"):
+            ring = complex(sup[a + "_re"][0], sup[a + "_im"][0])
+            case = complex(sup[a + "_re"][2], sup[a + "_im"][2])
+            lhs = (CASE["m"] * lam * lam + (CASE["c" + a] + cf) * lam + CASE["k" + a] + SFD["k"]) * case
+            rhs = (cf * lam + SFD["k"]) * ring
+            worst = max(worst, abs(lhs - rhs) / abs(rhs))
+        n += 1
+    print("measured: %d refined crossings: the casing's equation against the ring to %.1e "
+          "(C_f = %.4g N s/m)" % (n, worst, cf))
+    check(n >= 3 and worst < 1e-8, (n, worst))
+    # the CSV table campbell_support_shapes holds the same numbers
+    with tempfile.TemporaryDirectory() as d:
+        src = os.path.join(d, "r.json")
+        with open(src, "w") as f:
+            json.dump(doc, f)
+        p = subprocess.run([ROTOR, "csv", src, "--table", "campbell_support_shapes"],
+                           capture_output=True, text=True, timeout=60)
+    check(p.returncode == 0, p.stderr)
+    rows = [r.split(",") for r in p.stdout.strip().split("\n")]
+    check(rows[0] == ["crossing", "speed [rad/s]", "whirl", "node", "z [m]", "x_re", "x_im",
+                      "y_re", "y_im", "major", "whirl_index"], rows[0])
+    want = [(i, k) for i, x in enumerate(c["crossings"]) if "shape" in x for k in range(len(sn))]
+    check(len(rows) == 1 + len(want), (len(rows), len(want)))
+    for row, (i, k) in zip(rows[1:], want):
+        x = c["crossings"][i]
+        check(int(row[0]) == i and row[3] == sn[k]["node"] and float(row[4]) == sn[k]["z"] and
+              float(row[5]) == x["shape"]["supports"]["x_re"][k] and
+              float(row[10]) == x["shape"]["supports"]["whirl_index"][k], (row, i, k))
+    # a model without rings or casings has neither
+    d = rotor_result(request())["campbell"]
+    check("support_nodes" not in d and all("supports" not in x["shape"] for x in d["crossings"]))
 
 
 if __name__ == "__main__":

@@ -154,7 +154,8 @@ def test_to_dataframe_equals_the_daemons_csv():
     for name, tables in (("RESPONSE", ["orbit", "spectrum", "peaks", "poincare", "rub",
                                        "bearings"]),
                          ("BIFURCATION", [None, "failures"]), ("WATERFALL", [None]),
-                         ("CAMPBELL", [None, "campbell_shapes", "campbell_crossings"]),
+                         ("CAMPBELL", [None, "campbell_shapes", "campbell_support_shapes",
+                                       "campbell_crossings"]),
                          ("THRESHOLDS", ["campbell_thresholds"]),
                          ("REGIME_MAP", [None, "failures"]),
                          ("PERIODIC", [None, "poincare"]),
@@ -455,7 +456,8 @@ def test_campbell_damping_ratio_and_lines():
 def test_mode_shapes_plot():
     """The mode shapes at the critical speeds: one curve per forward
     crossing, the signed semi-major axis against z (1 at its largest node),
-    drawn by plot_result with the Campbell diagram."""
+    the rings marked at their bearings, drawn by plot_result with the
+    Campbell diagram."""
     r = result("CAMPBELL")
     c = r["campbell"]
     fw = [x for x in c["crossings"] if x["whirl"] == "forward"]
@@ -468,6 +470,16 @@ def test_mode_shapes_plot():
         check(list(line.get_xdata()) == z and max(abs(v) for v in y) == max(x["shape"]["major"]),
               y)
         check(all(abs(a) == m for a, m in zip(y, x["shape"]["major"])), y)
+    # the paper's two bearing rings, at their bearings' z, in the same scale
+    sn = c["support_nodes"]
+    check([n["node"] for n in sn] == ["bearing1.ring", "bearing2.ring"], sn)
+    for i, x in enumerate(fw):
+        for k, n in enumerate(sn):
+            (mark,) = by_gid(fig, "support-%d-%s" % (i, n["node"]))
+            check(mark.get_xdata()[0] == n["z"] and
+                  abs(mark.get_ydata()[0]) == x["shape"]["supports"]["major"][k], (i, n))
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    check(labels.count("ring") == 1, labels)
     check(legend_outside(fig, fig.axes[0]), "mode shapes legend inside")
     work = os.path.join(D.tmp.name, "shapes")
     paths = plot.plot_result(r, work, stem="c", formats=("png",))

@@ -638,7 +638,8 @@ def mode_shapes(result, forward_only=True, max_shapes=6, figsize=(9, 5)):
     speeds; forward_only=False adds the backward ones): each node's orbit
     semi-major axis, signed by its phase, against its axial position z, one
     curve per crossing (and shaft), at most max_shapes, lowest speed
-    first."""
+    first; the bearings' outer rings (squares) and casings (diamonds) at
+    their z, in the same scale."""
     r = Result(result)
     c = r["campbell"]
     nodes = c.get("shape_nodes") or []
@@ -649,6 +650,7 @@ def mode_shapes(result, forward_only=True, max_shapes=6, figsize=(9, 5)):
     fig = _new_figure(figsize)
     ax = fig.add_subplot()
     shafts = sorted({n["shaft"] for n in nodes}, key=[n["shaft"] for n in nodes].index)
+    drawn = set()   # support kinds in the legend
     for i, x in enumerate(xs):
         y = signed_shape(x["shape"])
         colour = "C%d" % (i % 10)
@@ -660,6 +662,15 @@ def mode_shapes(result, forward_only=True, max_shapes=6, figsize=(9, 5)):
             ax.plot([nodes[j]["z"] for j in idx], [y[j] for j in idx], LINE_STYLES[k % 4],
                     marker="o", ms=3, color=colour, lw=1.2, label=lab,
                     gid="shape-%d-%s" % (i, sh))
+        # the rings (squares) and casings (diamonds) at their z, in the same scale
+        sup, sn = x["shape"].get("supports"), c.get("support_nodes") or []
+        if isinstance(sup, dict) and sn:
+            for n, v in zip(sn, signed_shape(sup)):
+                kind = "ring" if "ring" in n else "casing"
+                ax.plot([n["z"]], [v], "s" if kind == "ring" else "D", mfc="none", ms=6,
+                        color=colour, ls="none", gid="support-%d-%s" % (i, n["node"]),
+                        label=None if kind in drawn else kind)
+                drawn.add(kind)
     ax.axhline(0, color="#555555", lw=0.6)
     ax.set_xlabel("axial position z (m)")
     ax.set_ylabel("semi-major axis, signed (largest = 1)")

@@ -46,7 +46,8 @@ PARAM_UNITS = {"speed": "rad/s", "maneuver.v": "m/s", "v": "m/s", "m": "kg", "Id
 TABLES = ("orbit", "spectrum", "peaks", "poincare", "rub", "bearings", "bifurcation", "waterfall",
           "campbell", "regime_map", "sfd", "failures", "continuation", "bifurcation_points",
           "multipliers", "lyapunov", "unbalance_response", "unbalance_peaks",
-          "campbell_shapes", "campbell_crossings", "campbell_thresholds", "critical_speed_map",
+          "campbell_shapes", "campbell_support_shapes", "campbell_crossings",
+          "campbell_thresholds", "critical_speed_map",
           "support_intersections", "frequency_response", "frequency_peaks")
 SWEEPS = ("bifurcation", "waterfall", "campbell", "regime_map", "unbalance_response",
           "critical_speed_map", "frequency_response")
@@ -370,6 +371,20 @@ class Result(dict):
         return ["line", "ratio", "crossing", "speed [rad/s]", "mode", "whirl", "whirl_index",
                 "zeta", "log_dec", "refined", "amplification_factor", "separation_margin [%]",
                 "required_separation_margin [%]", "meets_separation_margin"], rows
+
+    def _rows_campbell_support_shapes(self):
+        c = self.get("campbell")
+        if not isinstance(c, dict):
+            return None
+        keys = ("x_re", "x_im", "y_re", "y_im", "major", "whirl_index")
+        nodes = c.get("support_nodes") or []
+        rows = [(i, x.get("speed"), x.get("whirl"), nd.get("node"), nd.get("z")) +
+                tuple(_at(x["shape"]["supports"].get(key), k) for key in keys)
+                for i, x in enumerate(c.get("crossings") or [])
+                if isinstance((x.get("shape") or {}).get("supports"), dict)
+                for k, nd in enumerate(nodes)]
+        return ["crossing", "speed [rad/s]", "whirl", "node", "z [m]", "x_re", "x_im", "y_re",
+                "y_im", "major", "whirl_index"], rows
 
     def _rows_campbell_thresholds(self):
         c = self.get("campbell")
