@@ -760,6 +760,41 @@ static table_status table_unbalance(FILE *f, const json_t *doc)
     return TABLE_OK;
 }
 
+/* The rows of a mode-shape table: one per 1x crossing (its index in
+ * campbell.crossings) with a shape and per node of c's `nodes` list: the
+ * crossing, its speed and whirl, the node's members `ids` (then z), and
+ * the six columns of the shape's values (the shape itself, or its member
+ * `part`). */
+static void shape_rows(FILE *f, const json_t *c, const char *nodes_key,
+                       const char *const *ids, size_t n_ids, const char *part)
+{
+    static const char *const cols[] = {"x_re", "x_im", "y_re", "y_im", "major", "whirl_index"};
+    const json_t *nodes = array_member(c, nodes_key), *x, *nd;
+    size_t i, k;
+    json_array_foreach(array_member(c, "crossings"), i, x) {
+        const json_t *sh = json_object_get(x, "shape");
+        if (part)
+            sh = json_object_get(sh, part);
+        if (!json_is_object(sh))
+            continue;
+        json_array_foreach(nodes, k, nd) {
+            fprintf(f, "%zu", i);
+            sep(f);
+            put_json(f, json_object_get(x, "speed"));
+            sep(f);
+            put_text(f, str_member(x, "whirl"));
+            put_members(f, nd, ids, n_ids);
+            sep(f);
+            put_json(f, json_object_get(nd, "z"));
+            for (size_t q = 0; q < sizeof cols / sizeof cols[0]; q++) {
+                sep(f);
+                put_json(f, json_array_get(array_member(sh, cols[q]), k));
+            }
+            eol(f);
+        }
+    }
+}
+
 /* campbell_shapes: crossing, speed [rad/s], whirl, shaft, shaft_node, z [m],
  * x_re, x_im, y_re, y_im, major, whirl_index.  One row per 1x crossing
  * (its index in campbell.crossings) and shaft node of its mode shape. */
@@ -770,34 +805,10 @@ static table_status table_campbell_shapes(FILE *f, const json_t *doc)
         return TABLE_ABSENT;
     if (!f)
         return TABLE_OK;
-    static const char *const cols[] = {"x_re", "x_im", "y_re", "y_im", "major", "whirl_index"};
+    static const char *const ids[] = {"shaft", "shaft_node"};
     fputs("crossing,speed [rad/s],whirl,shaft,shaft_node,z [m],x_re,x_im,y_re,y_im,major,"
           "whirl_index\n", f);
-    const json_t *nodes = array_member(c, "shape_nodes"), *x, *nd;
-    size_t i, k;
-    json_array_foreach(array_member(c, "crossings"), i, x) {
-        const json_t *sh = json_object_get(x, "shape");
-        if (!json_is_object(sh))
-            continue;
-        json_array_foreach(nodes, k, nd) {
-            fprintf(f, "%zu", i);
-            sep(f);
-            put_json(f, json_object_get(x, "speed"));
-            sep(f);
-            put_text(f, str_member(x, "whirl"));
-            sep(f);
-            put_text(f, str_member(nd, "shaft"));
-            sep(f);
-            put_json(f, json_object_get(nd, "shaft_node"));
-            sep(f);
-            put_json(f, json_object_get(nd, "z"));
-            for (size_t q = 0; q < sizeof cols / sizeof cols[0]; q++) {
-                sep(f);
-                put_json(f, json_array_get(array_member(sh, cols[q]), k));
-            }
-            eol(f);
-        }
-    }
+    shape_rows(f, c, "shape_nodes", ids, 2, NULL);
     return TABLE_OK;
 }
 
@@ -812,31 +823,9 @@ static table_status table_campbell_support_shapes(FILE *f, const json_t *doc)
         return TABLE_ABSENT;
     if (!f)
         return TABLE_OK;
-    static const char *const cols[] = {"x_re", "x_im", "y_re", "y_im", "major", "whirl_index"};
+    static const char *const ids[] = {"node"};
     fputs("crossing,speed [rad/s],whirl,node,z [m],x_re,x_im,y_re,y_im,major,whirl_index\n", f);
-    const json_t *nodes = array_member(c, "support_nodes"), *x, *nd;
-    size_t i, k;
-    json_array_foreach(array_member(c, "crossings"), i, x) {
-        const json_t *sh = json_object_get(json_object_get(x, "shape"), "supports");
-        if (!json_is_object(sh))
-            continue;
-        json_array_foreach(nodes, k, nd) {
-            fprintf(f, "%zu", i);
-            sep(f);
-            put_json(f, json_object_get(x, "speed"));
-            sep(f);
-            put_text(f, str_member(x, "whirl"));
-            sep(f);
-            put_text(f, str_member(nd, "node"));
-            sep(f);
-            put_json(f, json_object_get(nd, "z"));
-            for (size_t q = 0; q < sizeof cols / sizeof cols[0]; q++) {
-                sep(f);
-                put_json(f, json_array_get(array_member(sh, cols[q]), k));
-            }
-            eol(f);
-        }
-    }
+    shape_rows(f, c, "support_nodes", ids, 1, "supports");
     return TABLE_OK;
 }
 
