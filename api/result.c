@@ -875,12 +875,6 @@ static void append_failures(builder *b, json_t *failures, const rotor_sweep *sw)
     }
 }
 
-/* A crossing's mode shape (docs/api.md): at every shaft node (the order of
- * campbell.shape_nodes) the x and y phasors of the eigenvector, scaled so
- * that the largest orbit semi-major axis is 1 and x at the first node of
- * that size (to 1e-6) is real and positive (y, where y is more than twice
- * x there); each node's
- * semi-major axis and whirl index as in the unbalance response. */
 /* The x and y phasors {x re, x im, y re, y im} of eigenvector v (interleaved
  * re, im per DOF) at DOF pair d, times scale. */
 static void dof_phasors(const double *v, int d, double complex scale, double ph[4])
@@ -916,6 +910,13 @@ static int support_dofs(const rotor_system *sys, int *dof)
     return n;
 }
 
+/* A crossing's mode shape (docs/api.md): at every shaft node (the order of
+ * campbell.shape_nodes) the x and y phasors of the eigenvector, scaled so
+ * that the largest orbit semi-major axis is 1 and x at the first node of
+ * that size (to 1e-6) is real and positive (y, where y is more than twice
+ * x there); each node's semi-major axis and whirl index as in the
+ * unbalance response; then, in member `supports`, the same at each ring
+ * and casing (campbell.support_nodes) in that scale. */
 static json_t *mode_shape(builder *b, const rotor_system *sys, const double *v)
 {
     const rotor_model *md = rotor_system_model(sys);
