@@ -917,11 +917,12 @@ static int support_dofs(const rotor_system *sys, int *dof)
  * x there); each node's semi-major axis and whirl index as in the
  * unbalance response; then, in member `supports`, the same at each ring
  * and casing (campbell.support_nodes) in that scale. */
-static json_t *mode_shape(builder *b, const rotor_system *sys, const double *v)
+/* An object of a mode shape's six arrays, x_re, x_im, y_re, y_im, major,
+ * whirl_index, each also into col (NULL on OOM). */
+static json_t *shape_columns(builder *b, json_t *col[6])
 {
-    const rotor_model *md = rotor_system_model(sys);
     static const char *const keys[6] = {"x_re", "x_im", "y_re", "y_im", "major", "whirl_index"};
-    json_t *o = new_object(b), *col[6];
+    json_t *o = new_object(b);
     for (int c = 0; c < 6; c++) {
         col[c] = new_array(b);
         if (o)
@@ -929,6 +930,25 @@ static json_t *mode_shape(builder *b, const rotor_system *sys, const double *v)
         else
             json_decref(col[c]);
     }
+    return o;
+}
+
+/* The phasors ph (times scale) at DOF pair d as one more entry of each of
+ * a shape's six arrays, its semi-major axis and whirl index computed. */
+static void shape_append(builder *b, json_t *col[6], const double *v, int d,
+                         double complex scale, const char *where)
+{
+    double val[6];
+    dof_phasors(v, d, scale, val);
+    val[4] = rotor_orbit_ellipse(val, NULL, &val[5]);
+    for (int c = 0; c < 6; c++)
+        append(b, col[c], num(b, val[c], where));
+}
+
+static json_t *mode_shape(builder *b, const rotor_system *sys, const double *v)
+{
+    const rotor_model *md = rotor_system_model(sys);
+    json_t *col[6], *o = shape_columns(b, col);
     if (!o || b->bad)
         return o;
     /* the reference: the first node (shafts in order, then nodes) whose
@@ -951,34 +971,17 @@ static json_t *mode_shape(builder *b, const rotor_system *sys, const double *v)
         }
     double complex scale = top > 0 && cabs(ref) > 0 ? conj(ref) / cabs(ref) / top : 1;
     for (int s = 0; s < md->n_shafts; s++)
-        for (int k = 1; k <= md->shafts[s].n_elements + 1; k++) {
-            double val[6];
-            node_phasors(sys, v, s, k, scale, val);
-            val[4] = rotor_orbit_ellipse(val, NULL, &val[5]);
-            for (int c = 0; c < 6; c++)
-                append(b, col[c], num(b, val[c], "campbell.crossings.shape"));
-        }
+        for (int k = 1; k <= md->shafts[s].n_elements + 1; k++)
+            shape_append(b, col, v, rotor_dof_node(sys, s, k), scale, "campbell.crossings.shape");
     /* the rings and casings, in the shaft nodes' scale (what the
      * supports move in the mode; they do not set the scale) */
     int sd[ROTOR_MAX_BEARINGS + ROTOR_MAX_CASINGS], ns = support_dofs(sys, sd);
     if (ns == 0)
         return o;
-    json_t *sup = new_object(b), *sc[6];
+    json_t *sc[6], *sup = shape_columns(b, sc);
     set(b, o, "supports", sup);
-    for (int c = 0; c < 6; c++) {
-        sc[c] = new_array(b);
-        if (sup)
-            set(b, sup, keys[c], sc[c]);
-        else
-            json_decref(sc[c]);
-    }
-    for (int i = 0; sup && i < ns; i++) {
-        double val[6];
-        dof_phasors(v, sd[i], scale, val);
-        val[4] = rotor_orbit_ellipse(val, NULL, &val[5]);
-        for (int c = 0; c < 6; c++)
-            append(b, sc[c], num(b, val[c], "campbell.crossings.shape.supports"));
-    }
+    for (int i = 0; sup && i < ns; i++)
+        shape_append(b, sc, v, sd[i], scale, "campbell.crossings.shape.supports");
     return o;
 }
 

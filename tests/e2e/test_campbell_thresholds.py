@@ -23,17 +23,14 @@ Checked through build/rotor run:
 
 Stdlib only; prints "N passed, N failed" last.
 """
-import csv
-import io
 import math
 import os
 import subprocess
 import sys
-import tempfile
 import json
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
-from harness import ROTOR, check, rotor_result, run as run_tests  # noqa: E402
+from harness import ROTOR, check, rotor_csv, rotor_result, run as run_tests  # noqa: E402
 
 K, C, RHO, R, L, MD = 1e6, 200.0, 7850.0, 0.03, 0.1, 20.0
 M = MD + RHO * math.pi * R * R * 4 * L
@@ -158,14 +155,7 @@ def test_fine_mesh_mildly_unstable_mode():
 
 def test_csv_table_holds_the_documents_numbers():
     doc = rotor_result(rigid(1.6 * C * W))
-    with tempfile.TemporaryDirectory() as d:
-        src = os.path.join(d, "r.json")
-        with open(src, "w") as f:
-            json.dump(doc, f)
-        out = subprocess.run([ROTOR, "csv", src, "--table", "campbell_thresholds"],
-                             capture_output=True, text=True, timeout=60)
-    check(out.returncode == 0, out.stderr)
-    rows = list(csv.reader(io.StringIO(out.stdout)))
+    rows = rotor_csv(doc, "campbell_thresholds")
     check(rows[0] == ["threshold", "speed [rad/s]", "mode", "freq [rad/s]", "whirl",
                       "whirl_index", "onset", "refined"], rows[0])
     th = doc["campbell"]["stability_thresholds"]

@@ -32,7 +32,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "fake"))
-from harness import ROTOR, check, rotor_result, run as run_tests  # noqa: E402
+from harness import ROTOR, check, rotor_csv, rotor_result, run as run_tests  # noqa: E402
 
 E, RHO, R, L, N = 2.1e11, 7850.0, 0.02, 1.0, 12
 
@@ -200,14 +200,7 @@ def test_supports_move_as_their_equations_say():
           "(C_f = %.4g N s/m)" % (n, worst, cf))
     check(n >= 3 and worst < 1e-8, (n, worst))
     # the CSV table campbell_support_shapes holds the same numbers
-    with tempfile.TemporaryDirectory() as d:
-        src = os.path.join(d, "r.json")
-        with open(src, "w") as f:
-            json.dump(doc, f)
-        p = subprocess.run([ROTOR, "csv", src, "--table", "campbell_support_shapes"],
-                           capture_output=True, text=True, timeout=60)
-    check(p.returncode == 0, p.stderr)
-    rows = [r.split(",") for r in p.stdout.strip().split("\n")]
+    rows = rotor_csv(doc, "campbell_support_shapes")
     check(rows[0] == ["crossing", "speed [rad/s]", "whirl", "node", "z [m]", "x_re", "x_im",
                       "y_re", "y_im", "major", "whirl_index"], rows[0])
     want = [(i, k) for i, x in enumerate(c["crossings"]) if "shape" in x for k in range(len(sn))]

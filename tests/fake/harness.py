@@ -8,7 +8,9 @@ main() of a file whose tests share one daemon.  rotor_run() runs
 `build/rotor run` on a request; mpi_sanitizer_env() and
 write_mpi_leak_suppressions() set up sanitizer builds under Open MPI.
 """
+import csv
 import http.client
+import io
 import json
 import os
 import signal
@@ -255,6 +257,19 @@ def rotor_result(req, timeout=120):
     rc, out, err = rotor_run(req, timeout)
     check(rc == 0, err.decode())
     return json.loads(out)
+
+
+def rotor_csv(doc, table):
+    """The rows of `build/rotor csv` of result document doc's table (csv
+    rows of strings, the header first); fails the test when it fails."""
+    with tempfile.TemporaryDirectory() as d:
+        src = os.path.join(d, "r.json")
+        with open(src, "w") as f:
+            json.dump(doc, f)
+        p = subprocess.run([ROTOR, "csv", src, "--table", table], capture_output=True,
+                           text=True, timeout=60)
+    check(p.returncode == 0, p.stderr)
+    return list(csv.reader(io.StringIO(p.stdout)))
 
 
 def write_mpi_leak_suppressions(path):
