@@ -129,13 +129,16 @@ typedef struct rotor_campbell_mode {
 #define ROTOR_CAMPBELL_MAX_ZETA 0.5
 
 /* Damped modes of the linearised spinning system at speed (state-space
- * eigenproblem, bearings at the static tangent; docs/model.md s10), ascending
+ * eigenproblem, bearings at the static tangent, or with `at`
+ * ROTOR_LINEARISE_LOADED at the operating point at speed; docs/model.md
+ * s10), ascending
  * in frequency, modes with zeta > max_zeta dropped.  Up to max_modes are
  * written to modes; *n_modes their count.  Eigenvectors (translational x, y
  * part, complex, interleaved re/im, length 2*dof each) go to vecs when not
  * NULL, for mode tracking across speeds. */
 rotor_status rotor_campbell_point(const rotor_system *sys, double speed,
-                                  const rotor_maneuver *mv, int max_modes, double max_zeta,
+                                  const rotor_maneuver *mv, rotor_linearise at, int max_modes,
+                                  double max_zeta,
                                   rotor_campbell_mode *modes, double *vecs, int *n_modes,
                                   rotor_error *err);
 
@@ -280,6 +283,13 @@ int rotor_sweep_count(const rotor_sweep *sw);
 /* The system of the base point (shared by the points that do not change
  * the model), for the model summary of the result. */
 const rotor_system *rotor_sweep_system(const rotor_sweep *sw);
+
+/* The operating point line sweep point i's linear analysis linearised
+ * about (rotor_run.linearise: at its speed, or the static equilibrium at
+ * rest), its system built again as the task did; op->x holds the point's
+ * DOF (the base system's: a sweep's points share the layout). */
+rotor_status rotor_sweep_operating_point(const rotor_sweep *sw, int i, rotor_operating_point *op,
+                                         rotor_error *err);
 
 /* ---- resonance peaks of a finished unbalance or frequency response -------- */
 

@@ -26,7 +26,8 @@ static int translational(const rotor_system *sys, int i)
 }
 
 rotor_status rotor_campbell_point(const rotor_system *sys, double speed,
-                                  const rotor_maneuver *mv, int max_modes, double max_zeta,
+                                  const rotor_maneuver *mv, rotor_linearise at, int max_modes,
+                                  double max_zeta,
                                   rotor_campbell_mode *modes, double *vecs, int *n_modes,
                                   rotor_error *err)
 {
@@ -41,7 +42,8 @@ rotor_status rotor_campbell_point(const rotor_system *sys, double speed,
         st = rotor_fail(err, ROTOR_ENOMEM, "rotor_campbell_point", "out of memory");
         goto done;
     }
-    system_linearised(sys, mv, speed, K, D);
+    if ((st = system_linearised_at(sys, mv, speed, at, K, D, err)) != ROTOR_OK)
+        goto done;
     /* M^-1 [K D] */
     for (int i = 0; i < n; i++)
         for (int j = 0; j < n; j++) {
@@ -116,8 +118,8 @@ done:
 }
 
 rotor_status campbell_roots_cholesky(const rotor_system *sys, double speed,
-                                     const rotor_maneuver *mv, double complex *roots,
-                                     int *n_roots, rotor_error *err)
+                                     const rotor_maneuver *mv, rotor_linearise at,
+                                     double complex *roots, int *n_roots, rotor_error *err)
 {
     int n = sys->n, N = 2 * n;
     *n_roots = 0;
@@ -128,7 +130,8 @@ rotor_status campbell_roots_cholesky(const rotor_system *sys, double speed,
         st = rotor_fail(err, ROTOR_ENOMEM, "campbell_roots_cholesky", "out of memory");
         goto done;
     }
-    system_linearised(sys, mv, speed, K, D);
+    if ((st = system_linearised_at(sys, mv, speed, at, K, D, err)) != ROTOR_OK)
+        goto done;
     memcpy(L, sys->M, sizeof(double) * (size_t)n * n);
     if (LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'L', n, L, n) != 0) {
         st = rotor_fail(err, ROTOR_ESINGULAR, "campbell_roots_cholesky", "mass matrix singular");

@@ -279,13 +279,13 @@ const rotor_conn_kind conn_kind_sfd = {
     .domain = sfd_domain,
 };
 
-void conn_sfd_linearised(const rotor_system *sys, double *K, double *D)
+void conn_sfd_linearised(const rotor_system *sys, const double *x, double *K, double *D)
 {
     rotor_conn c[ROTOR_MAX_BEARINGS];
     int n = sfd_collect(sys, NULL, 0, c, ROTOR_MAX_BEARINGS);
     for (int k = 0; k < n; k++) {
         double z[2], zd[2] = {0, 0}, F[2], Jz[4], Jv[4];
-        conn_relative(&c[k], sys->x_static, z);
+        conn_relative(&c[k], x, z);
         sfd_force(&c[k], z, zd, F, Jz, Jv);
         if (K)
             system_add_pair(K, sys->n, c[k].a, c[k].b, Jz);
@@ -294,7 +294,7 @@ void conn_sfd_linearised(const rotor_system *sys, double *K, double *D)
     }
 }
 
-int rotor_system_sfd_static(const rotor_system *sys, int b, double *eps, double C[4])
+int conn_sfd_at(const rotor_system *sys, int b, const double *x, double *eps, double C[4])
 {
     rotor_conn c[ROTOR_MAX_BEARINGS];
     int n = sfd_collect(sys, NULL, 0, c, ROTOR_MAX_BEARINGS);
@@ -302,10 +302,15 @@ int rotor_system_sfd_static(const rotor_system *sys, int b, double *eps, double 
         if (c[k].index != b)
             continue;
         double z[2], zd[2] = {0, 0}, F[2], Jz[4];
-        conn_relative(&c[k], sys->x_static, z);
+        conn_relative(&c[k], x, z);
         *eps = sqrt(z[0] * z[0] + z[1] * z[1]) / c[k].u.sfd.c;
         sfd_force(&c[k], z, zd, F, Jz, C);
         return 0;
     }
     return -1;
+}
+
+int rotor_system_sfd_static(const rotor_system *sys, int b, double *eps, double C[4])
+{
+    return conn_sfd_at(sys, b, sys->x_static, eps, C);
 }

@@ -166,10 +166,13 @@ int conn_sfd_force(double c, double coef, int full, const double z[2], const dou
  * against the land edges] for z, zd, land length L, viscosity mu. */
 double conn_sfd_min_pressure(double c, double L, double mu, const double z[2],
                              const double zd[2]);
-/* Adds the squeeze-film dampers linearised at the static equilibrium
- * (zero velocity, docs/supports.md) to K (dF/dz) and D (dF/dzd); either
- * may be NULL. */
-void conn_sfd_linearised(const rotor_system *sys, double *K, double *D);
+/* Adds the squeeze-film dampers linearised at state x (the static
+ * equilibrium or an operating point; zero velocity, docs/supports.md) to
+ * K (dF/dz) and D (dF/dzd); either may be NULL. */
+void conn_sfd_linearised(const rotor_system *sys, const double *x, double *K, double *D);
+/* Bearing b's damper at state x: its eccentricity ratio and linearised
+ * damping (2x2 row-major); -1 when the bearing has none. */
+int conn_sfd_at(const rotor_system *sys, int b, const double *x, double *eps, double C[4]);
 /* A test hook: one more connection kind walked after the table by
  * conn_collect_all (NULL, the default: none).  Not to be changed while
  * systems are being used. */
@@ -222,9 +225,16 @@ void system_maneuver_loads(const rotor_system *sys, const rotor_maneuver *mv, do
                            double *f_a, double *KB, double *CB);
 
 /* Linearised matrices of the run at speed: K_lin = K - speed Kc + K_B +
- * bearing tangents, D = C + speed G + C_B.  Either may be NULL. */
+ * bearing tangents, D = C + speed G + C_B + the dampers' damping, the
+ * bearings and dampers at operating point op (NULL: the static equilibrium
+ * at rest).  Either matrix may be NULL. */
 void system_linearised(const rotor_system *sys, const rotor_maneuver *mv, double speed,
-                       double *K_lin, double *D);
+                       const rotor_operating_point *op, double *K_lin, double *D);
+/* system_linearised about the linearisation `at` asks for: at rest, or at
+ * the operating point at speed (rotor_operating_point_at, solved here). */
+rotor_status system_linearised_at(const rotor_system *sys, const rotor_maneuver *mv,
+                                  double speed, rotor_linearise at, double *K_lin, double *D,
+                                  rotor_error *err);
 
 /* K -= speed Kc: the circulatory stiffness of the shafts' internal damping
  * at reference speed `speed` (nothing without it). */
@@ -282,8 +292,8 @@ rotor_status sweep_campbell_at(const rotor_sweep *sw, double speed, rotor_campbe
  * roundings: the difference from rotor_campbell_point's measures theirs
  * (core/campbell.c). */
 rotor_status campbell_roots_cholesky(const rotor_system *sys, double speed,
-                                     const rotor_maneuver *mv, double _Complex *roots,
-                                     int *n_roots, rotor_error *err);
+                                     const rotor_maneuver *mv, rotor_linearise at,
+                                     double _Complex *roots, int *n_roots, rotor_error *err);
 /* campbell_roots_cholesky at one of the sweep's speeds (or another). */
 rotor_status sweep_campbell_roots_at(const rotor_sweep *sw, double speed, double _Complex *roots,
                                      int *n_roots, rotor_error *err);

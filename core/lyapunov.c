@@ -147,7 +147,7 @@ static rotor_status energy_norm(lyap_run *L, const rotor_system *sys, const roto
         free(K);
         return rotor_fail(err, ROTOR_ENOMEM, "rotor_response_lyapunov", "out of memory");
     }
-    system_linearised(sys, &run->maneuver, run->speed, K, NULL);
+    system_linearised(sys, &run->maneuver, run->speed, NULL, K, NULL);
     for (int i = 0; i < n; i++)
         for (int j = 0; j < n; j++) {
             L->LK[(size_t)j * n + i] = 0.5 * (K[(size_t)i * n + j] + K[(size_t)j * n + i]);

@@ -343,6 +343,7 @@ void rotor_system_stator(const rotor_system *sys, int d, double s[2]);
  * Returns -1 when the bearing has no damper. */
 int rotor_system_sfd_static(const rotor_system *sys, int b, double *eps, double C[4]);
 
+
 /* ---- maneuver (docs/model.md s7) ------------------------------------------ */
 
 typedef enum rotor_attitude {
@@ -361,6 +362,39 @@ typedef struct rotor_maneuver {
 /* The frame motion (omega, alpha, a) an attitude stands for, with g. */
 void rotor_maneuver_frame(const rotor_maneuver *mv, double g, double omega[3], double alpha[3],
                           double accel[3]);
+
+/* ---- the operating point of the linear analyses (docs/model.md s6) -------- */
+
+/* What the linear analyses (Campbell diagrams, the unbalance and the
+ * frequency response) linearise the ball bearings and the dampers about:
+ * the static equilibrium at rest (the default: gravity alone, not
+ * spinning), or the operating point at each speed (the rotor under
+ * gravity, the maneuver's steady loads and disk moments at that speed and
+ * the circulatory stiffness of its shafts' internal damping). */
+typedef enum rotor_linearise {
+    ROTOR_LINEARISE_REST = 0,
+    ROTOR_LINEARISE_LOADED
+} rotor_linearise;
+
+typedef struct rotor_operating_point {
+    double *x;                               /* the state (dof), the caller's array */
+    double load[ROTOR_MAX_BEARINGS][2];      /* each bearing's force on the shaft at its
+                                                inner race [N] */
+    double tangent[ROTOR_MAX_BEARINGS][4];   /* the ball bearings' tangents (others 0) */
+    int sfd[ROTOR_MAX_BEARINGS];             /* 1: the bearing has a damper, then */
+    double sfd_eps[ROTOR_MAX_BEARINGS];      /* its eccentricity ratio and */
+    double sfd_C[ROTOR_MAX_BEARINGS][4];     /* its linearised damping [N s/m] */
+} rotor_operating_point;
+
+/* The operating point at reference speed `speed` under maneuver mv (NULL:
+ * none): (K - speed Kc + K_B) x + f_b(x) = f_g + f_a(speed), solved as the
+ * static equilibrium is (docs/model.md s6, balls at their t = 0 angles, no
+ * rub).  op->x must hold dof values.  A ring at or beyond its damper's
+ * clearance fails (ROTOR_EINVAL, naming the damper). */
+rotor_status rotor_operating_point_at(const rotor_system *sys, const rotor_maneuver *mv,
+                                      double speed, rotor_operating_point *op, rotor_error *err);
+/* The static equilibrium at rest as an operating point (op->x holds dof). */
+void rotor_system_rest_point(const rotor_system *sys, rotor_operating_point *op);
 
 /* ---- time response (docs/model.md s9-10) ------------------------------------ */
 
@@ -403,6 +437,9 @@ typedef struct rotor_run {
      * harmonic force at DOF input_dof, at excitation frequency [rad/s] */
     double excitation;
     int input_dof;
+    /* what the linear analyses linearise about (ROTOR_LINEARISE_REST: the
+     * static equilibrium, the default); the time runs ignore it */
+    rotor_linearise linearise;
 } rotor_run;
 
 /* A run at speed with the defaults: no maneuver, unbalance on, solver
@@ -522,13 +559,14 @@ void rotor_integrator_free(rotor_integrator **it);
 /* ---- frequency-domain linear response --------------------------------- */
 
 /* Steady-state unbalance response of the linearised system (bearings at
- * their static tangent, no rub; with mv not NULL the maneuver's moving-frame
- * terms, as the Campbell diagram has them) to the unbalance of the disks
+ * their static tangent, or with `at` ROTOR_LINEARISE_LOADED at the
+ * operating point at speed; no rub; with mv not NULL the maneuver's
+ * moving-frame terms, as the Campbell diagram has them) to the unbalance of the disks
  * on shafts spinning at ratio `ratio` (the other shafts' unbalance is left
  * out; every shaft's gyroscopics at its own speed):
  * (K - w^2 M + i w D(W)) X = F, w = ratio W.  X_re, X_im of length dof. */
 rotor_status rotor_unbalance_response(const rotor_system *sys, const rotor_maneuver *mv,
-                                      double speed, double ratio, double *X_re, double *X_im,
-                                      rotor_error *err);
+                                      rotor_linearise at, double speed, double ratio,
+                                      double *X_re, double *X_im, rotor_error *err);
 
 #endif

@@ -349,7 +349,8 @@ rotor_status sweep_campbell_at(const rotor_sweep *sw, double speed, rotor_campbe
     const rotor_system *sys;
     rotor_status st = point_at(sw, speed, NULL, &p, &own, &sys, err);
     if (st == ROTOR_OK)
-        st = rotor_campbell_point(sys, p.run.speed, &p.run.maneuver, sw->cfg.max_modes,
+        st = rotor_campbell_point(sys, p.run.speed, &p.run.maneuver, p.run.linearise,
+                                  sw->cfg.max_modes,
                                   campbell_max_zeta(sw), modes, vecs, n_modes, err);
     rotor_system_free(own);
     return st;
@@ -364,7 +365,8 @@ rotor_status sweep_campbell_roots_at(const rotor_sweep *sw, double speed, double
     const rotor_system *sys;
     rotor_status st = point_at(sw, speed, NULL, &p, &own, &sys, err);
     if (st == ROTOR_OK)
-        st = campbell_roots_cholesky(sys, p.run.speed, &p.run.maneuver, roots, n_roots, err);
+        st = campbell_roots_cholesky(sys, p.run.speed, &p.run.maneuver, p.run.linearise, roots,
+                                     n_roots, err);
     rotor_system_free(own);
     return st;
 }
@@ -385,6 +387,23 @@ rotor_status sweep_phasor_at(const rotor_sweep *sw, double value, int line, int 
     if (st == ROTOR_OK)
         st = frf ? frequency_phasor(sys, &p.run, node, ph, err)
                  : unbalance_phasor(sys, &p.run, ratios[line], node, ph, err);
+    rotor_system_free(own);
+    return st;
+}
+
+rotor_status rotor_sweep_operating_point(const rotor_sweep *sw, int i, rotor_operating_point *op,
+                                         rotor_error *err)
+{
+    if (i < 0 || i >= sw->nx || sw->ny > 0)
+        return rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_operating_point", "no point %d", i);
+    rotor_point p;
+    rotor_system *own;
+    const rotor_system *sys;
+    rotor_status st = point_at(sw, sw->values[i], NULL, &p, &own, &sys, err);
+    if (st == ROTOR_OK && p.run.linearise == ROTOR_LINEARISE_LOADED)
+        st = rotor_operating_point_at(sys, &p.run.maneuver, p.run.speed, op, err);
+    else if (st == ROTOR_OK)
+        rotor_system_rest_point(sys, op);
     rotor_system_free(own);
     return st;
 }
@@ -412,7 +431,8 @@ static rotor_status rest_point(const rotor_sweep *sw, const rotor_point *p, roto
                                            : rotor_fail(err, ROTOR_ENOMEM, "rotor_sweep_run_task",
                                                         "out of memory");
     if (st == ROTOR_OK)
-        st = rotor_campbell_point(sys, 0, &p->run.maneuver, mm, campbell_max_zeta(sw), modes,
+        st = rotor_campbell_point(sys, 0, &p->run.maneuver, ROTOR_LINEARISE_REST, mm,
+                                  campbell_max_zeta(sw), modes,
                                   NULL, &nm, err);
     for (int k = 0; st == ROTOR_OK && k < nm; k++) {
         double f = modes[k].freq;
@@ -648,7 +668,7 @@ static rotor_status run_cell(rotor_sweep *sw, int i, const volatile int *cancel,
             if (!r->modes || !r->vecs)
                 st = rotor_fail(&perr, ROTOR_ENOMEM, "rotor_sweep_run_task", "out of memory");
             else
-                st = rotor_campbell_point(sys, p.run.speed, &p.run.maneuver, mm,
+                st = rotor_campbell_point(sys, p.run.speed, &p.run.maneuver, p.run.linearise, mm,
                                           campbell_max_zeta(sw), r->modes, r->vecs,
                                           &r->n_modes, &perr);
         } else if (sw->cfg.analysis == ROTOR_ANALYSIS_UNBALANCE) {

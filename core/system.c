@@ -50,16 +50,17 @@ static void bearing_dofs(const rotor_system *s, int b, int *a, int *o)
         *o = s->layout.ring[b];
 }
 
-/* The static tangents of the ball bearings (inter-shaft ones included) in
- * K_lin, as pairs on (inner, outer). */
-static void add_ball_tangents(const rotor_system *s, double *K_lin)
+/* The ball bearings' tangents (inter-shaft ones included; the static
+ * equilibrium's or an operating point's) in K_lin, as pairs on (inner,
+ * outer). */
+static void add_ball_tangents(const rotor_system *s, const double tangent[][4], double *K_lin)
 {
     for (int b = 0; b < s->model.n_bearings; b++) {
         if (s->model.bearings[b].type != ROTOR_BEARING_BALL)
             continue;
         int a, o;
         bearing_dofs(s, b, &a, &o);
-        system_add_pair(K_lin, s->n, a, o, s->tangent[b]);
+        system_add_pair(K_lin, s->n, a, o, tangent[b]);
     }
 }
 
@@ -73,23 +74,41 @@ void system_add_circulatory(const rotor_system *sys, double speed, double *K)
 }
 
 void system_linearised(const rotor_system *sys, const rotor_maneuver *mv, double speed,
-                       double *K_lin, double *D)
+                       const rotor_operating_point *op, double *K_lin, double *D)
 {
     int n = sys->n;
     size_t nn = (size_t)n * n;
     if (K_lin) {
         memcpy(K_lin, sys->K, nn * sizeof *K_lin);
-        add_ball_tangents(sys, K_lin);
+        add_ball_tangents(sys, op ? op->tangent : sys->tangent, K_lin);
         system_add_circulatory(sys, speed, K_lin);
     }
     if (D) {
         for (size_t i = 0; i < nn; i++)
             D[i] = sys->C[i] + speed * sys->G[i];
     }
-    /* the squeeze-film dampers at the static position (docs/supports.md) */
-    conn_sfd_linearised(sys, K_lin, D);
+    /* the squeeze-film dampers where the rotor stands (docs/supports.md) */
+    conn_sfd_linearised(sys, op ? op->x : sys->x_static, K_lin, D);
     if (mv)
         system_maneuver_loads(sys, mv, speed, NULL, K_lin, D);
+}
+
+rotor_status system_linearised_at(const rotor_system *sys, const rotor_maneuver *mv,
+                                  double speed, rotor_linearise at, double *K_lin, double *D,
+                                  rotor_error *err)
+{
+    if (at == ROTOR_LINEARISE_REST) {
+        system_linearised(sys, mv, speed, NULL, K_lin, D);
+        return ROTOR_OK;
+    }
+    rotor_operating_point op;
+    if (!(op.x = dense_alloc(sys->n, 1)))
+        return rotor_fail(err, ROTOR_ENOMEM, "system_linearised_at", "out of memory");
+    rotor_status st = rotor_operating_point_at(sys, mv, speed, &op, err);
+    if (st == ROTOR_OK)
+        system_linearised(sys, mv, speed, &op, K_lin, D);
+    free(op.x);
+    return st;
 }
 
 /* x DOF of the housing of bearing b's squeeze-film damper (a casing), or
@@ -251,16 +270,23 @@ typedef struct static_conns {
     rotor_conn c[ROTOR_MAX_CONNS];
 } static_conns;
 
-/* Residual K x + f_b(x) - f_g (docs/model.md s6), tangent to J when not NULL. */
-static void static_residual(const rotor_system *s, const static_conns *sc, const double *x,
-                            double *res, double *J)
+/* The linear part and the load of a static problem: K x + f_b(x) = f
+ * (the rest's K and f_g, or an operating point's). */
+typedef struct static_problem {
+    const double *K, *f;
+    const char *where;   /* the error's function */
+} static_problem;
+
+/* Residual K x + f_b(x) - f (docs/model.md s6), tangent to J when not NULL. */
+static void static_residual(const rotor_system *s, const static_problem *pb,
+                            const static_conns *sc, const double *x, double *res, double *J)
 {
     int n = s->n;
-    dense_matvec(s->K, n, n, x, res);
+    dense_matvec(pb->K, n, n, x, res);
     for (int i = 0; i < n; i++)
-        res[i] -= s->f_g[i];
+        res[i] -= pb->f[i];
     if (J)
-        memcpy(J, s->K, (size_t)n * n * sizeof *J);
+        memcpy(J, pb->K, (size_t)n * n * sizeof *J);
     for (int k = 0; k < sc->n; k++) {
         const rotor_conn *c = &sc->c[k];
         double z[2], F[2], Jz[4];
@@ -316,14 +342,14 @@ static rotor_status sfd_centres(rotor_system *s, const double *x, rotor_error *e
  * on soft supports (256 elements of 4 mm sagging 5e-5 m: row sums of
  * 5e8 N) cannot evaluate its residual
  * closer than that, whatever x. */
-static double residual_floor(const rotor_system *s, const double *x)
+static double residual_floor(const rotor_system *s, const double *K, const double *x)
 {
     int n = s->n;
     double m = 0;
     for (int i = 0; i < n; i++) {
         double row = 0;
         for (int j = 0; j < n; j++)
-            row += fabs(s->K[(size_t)i * n + j] * x[j]);
+            row += fabs(K[(size_t)i * n + j] * x[j]);
         m = fmax(m, row);
     }
     return 64 * DBL_EPSILON * m;
@@ -333,32 +359,28 @@ static double residual_floor(const rotor_system *s, const double *x)
  * ball bearings, which puts balls in contact, then Newton with
  * backtracking to a residual below 1e-9 of the weight, or below the
  * residual's rounding floor at the start where that is larger
- * (residual_floor; at most 1e-6 of the weight). */
-static rotor_status static_equilibrium(rotor_system *s, rotor_error *err)
+ * (residual_floor; at most 1e-6 of the weight).  x (n) receives the
+ * solution. */
+static rotor_status static_newton(const rotor_system *s, const static_problem *pb,
+                                  const static_conns *sc, double *x, rotor_error *err)
 {
     int n = s->n;
     rotor_status st = ROTOR_OK;
-    static_conns *sc = malloc(sizeof *sc);
     double *J = dense_alloc(n, n), *res = dense_alloc(n, 1), *dx = dense_alloc(n, 1),
            *xt = dense_alloc(n, 1), *rt = dense_alloc(n, 1), *xp = dense_alloc(n, 1);
     lapack_int *ipiv = malloc((size_t)n * sizeof *ipiv);
-    if (!sc || !J || !res || !dx || !xt || !rt || !xp || !ipiv) {
-        st = rotor_fail(err, ROTOR_ENOMEM, "static_equilibrium", "out of memory");
+    if (!J || !res || !dx || !xt || !rt || !xp || !ipiv) {
+        st = rotor_fail(err, ROTOR_ENOMEM, pb->where, "out of memory");
         goto done;
     }
-    sc->n = conn_collect_all(s, NULL, 0, sc->c, ROTOR_MAX_CONNS);
-    if (sc->n < 0) {
-        st = rotor_fail(err, ROTOR_EINVAL, "static_equilibrium", "too many connections");
-        goto done;
-    }
-    memcpy(J, s->K, (size_t)n * n * sizeof *J);
+    memcpy(J, pb->K, (size_t)n * n * sizeof *J);
     for (int k = 0; k < sc->n; k++) {
         double soft[4] = {1e7, 0, 0, 1e7};
         system_add_pair(J, n, sc->c[k].a, sc->c[k].b, soft);
     }
-    memcpy(s->x_static, s->f_g, (size_t)n * sizeof *res);
-    if (LAPACKE_dgesv(LAPACK_ROW_MAJOR, n, 1, J, n, ipiv, s->x_static, 1) != 0) {
-        st = rotor_fail(err, ROTOR_ESINGULAR, "static_equilibrium",
+    memcpy(x, pb->f, (size_t)n * sizeof *x);
+    if (LAPACKE_dgesv(LAPACK_ROW_MAJOR, n, 1, J, n, ipiv, x, 1) != 0) {
+        st = rotor_fail(err, ROTOR_ESINGULAR, pb->where,
                         "the rotor is not supported: the stiffness matrix is singular");
         goto done;
     }
@@ -366,15 +388,14 @@ static rotor_status static_equilibrium(rotor_system *s, rotor_error *err)
      * for a supported rotor (a floor taken along the way would grow with
      * a Newton that runs away, and accept it), and never above 1e-6 of the
      * weight */
-    double *x = s->x_static;
     double wt = fmax(s->weight, 1e-3);
-    double tol = fmax(1e-9 * wt, fmin(residual_floor(s, x), 1e-6 * wt));
-    static_residual(s, sc, x, res, NULL);
+    double tol = fmax(1e-9 * wt, fmin(residual_floor(s, pb->K, x), 1e-6 * wt));
+    static_residual(s, pb, sc, x, res, NULL);
     double rn = max_abs(res, n);
     int it = 0;
     while (rn > tol) {
         if (++it > 100) {
-            st = rotor_fail(err, ROTOR_ENOCONV, "static_equilibrium",
+            st = rotor_fail(err, ROTOR_ENOCONV, pb->where,
                             "Newton stopped after 100 iterations at residual %.3g N (tolerance %.3g N)",
                             rn, tol);
             goto done;
@@ -389,7 +410,7 @@ static rotor_status static_equilibrium(rotor_system *s, rotor_error *err)
         int descent = 0, plain = 0;
         for (int reg = 0; reg <= 5 && !descent; reg++) {
             double mu = reg == 0 ? 0 : 1e7 * pow(10, reg - 1);
-            static_residual(s, sc, x, res, J);
+            static_residual(s, pb, sc, x, res, J);
             for (int k = 0; mu > 0 && k < sc->n; k++) {
                 double soft[4] = {mu, 0, 0, mu};
                 system_add_pair(J, n, sc->c[k].a, sc->c[k].b, soft);
@@ -399,7 +420,7 @@ static rotor_status static_equilibrium(rotor_system *s, rotor_error *err)
             if (LAPACKE_dgesv(LAPACK_ROW_MAJOR, n, 1, J, n, ipiv, dx, 1) != 0) {
                 if (reg < 5 && sc->n > 0)
                     continue;
-                st = rotor_fail(err, ROTOR_ESINGULAR, "static_equilibrium",
+                st = rotor_fail(err, ROTOR_ESINGULAR, pb->where,
                                 "singular tangent stiffness at iteration %d", it);
                 goto done;
             }
@@ -407,7 +428,7 @@ static rotor_status static_equilibrium(rotor_system *s, rotor_error *err)
             for (int ls = 0; ls < 40; ls++) {
                 for (int i = 0; i < n; i++)
                     xt[i] = x[i] + lambda * dx[i];
-                static_residual(s, sc, xt, rt, NULL);
+                static_residual(s, pb, sc, xt, rt, NULL);
                 rnt = max_abs(rt, n);
                 if (rnt < rn || rnt <= tol) {
                     descent = 1;
@@ -424,25 +445,59 @@ static rotor_status static_equilibrium(rotor_system *s, rotor_error *err)
         }
         if (!descent && plain) {
             memcpy(xt, xp, (size_t)n * sizeof *xt);
-            static_residual(s, sc, xt, rt, NULL);
+            static_residual(s, pb, sc, xt, rt, NULL);
             rnt = max_abs(rt, n);
         }
         memcpy(x, xt, (size_t)n * sizeof *x);
         rn = rnt;
     }
+done:
+    free(J);
+    free(res);
+    free(dx);
+    free(xt);
+    free(rt);
+    free(xp);
+    free(ipiv);
+    return st;
+}
+
+/* The bearings at state x: each one's load on the shaft at its inner race,
+ * and the ball bearings' tangents (the other rows of tangent untouched). */
+static void static_bearings(const rotor_system *s, const static_conns *sc, const double *x,
+                            double tangent[][4], double load[][2])
+{
     for (int k = 0; k < sc->n; k++) {
         const rotor_conn *c = &sc->c[k];
         double z[2], F[2];
         conn_relative(c, x, z);
         if (c->kind == &conn_kind_ball) {
-            c->kind->force(c, z, NULL, F, s->tangent[c->index], NULL);
-            s->static_load[c->index][0] = -F[0];   /* node a (the shaft) receives -F */
-            s->static_load[c->index][1] = -F[1];
+            c->kind->force(c, z, NULL, F, tangent[c->index], NULL);
+            load[c->index][0] = -F[0];   /* node a (the shaft) receives -F */
+            load[c->index][1] = -F[1];
         }
     }
     for (int b = 0; b < s->model.n_bearings; b++)
         if (s->model.bearings[b].type == ROTOR_BEARING_LINEAR)
-            system_linear_bearing_load(s, b, x, NULL, s->static_load[b]);
+            system_linear_bearing_load(s, b, x, NULL, load[b]);
+}
+
+static rotor_status static_equilibrium(rotor_system *s, rotor_error *err)
+{
+    rotor_status st = ROTOR_OK;
+    static_conns *sc = malloc(sizeof *sc);
+    if (!sc)
+        return rotor_fail(err, ROTOR_ENOMEM, "static_equilibrium", "out of memory");
+    sc->n = conn_collect_all(s, NULL, 0, sc->c, ROTOR_MAX_CONNS);
+    if (sc->n < 0) {
+        st = rotor_fail(err, ROTOR_EINVAL, "static_equilibrium", "too many connections");
+        goto done;
+    }
+    static_problem pb = {.K = s->K, .f = s->f_g, .where = "static_equilibrium"};
+    double *x = s->x_static;
+    if ((st = static_newton(s, &pb, sc, x, err)) != ROTOR_OK)
+        goto done;
+    static_bearings(s, sc, x, s->tangent, s->static_load);
     for (int d = 0; d < s->model.n_disks; d++) {
         const rotor_disk *k = &s->model.disks[d];
         int a = rotor_layout_node(&s->layout, k->shaft, k->node);
@@ -466,17 +521,71 @@ static rotor_status static_equilibrium(rotor_system *s, rotor_error *err)
             break;
         }
     }
-    if ((st = sfd_centres(s, x, err)) != ROTOR_OK)
-        goto done;
+    st = sfd_centres(s, x, err);
 done:
     free(sc);
-    free(J);
-    free(res);
-    free(dx);
-    free(xt);
-    free(rt);
-    free(xp);
-    free(ipiv);
+    return st;
+}
+
+void rotor_system_rest_point(const rotor_system *s, rotor_operating_point *op)
+{
+    memcpy(op->x, s->x_static, (size_t)s->n * sizeof *op->x);
+    memset(op->tangent, 0, sizeof op->tangent);
+    for (int b = 0; b < s->model.n_bearings; b++) {
+        rotor_system_bearing_static_load(s, b, op->load[b]);
+        if (s->model.bearings[b].type == ROTOR_BEARING_BALL)
+            memcpy(op->tangent[b], s->tangent[b], sizeof op->tangent[b]);
+        op->sfd[b] = rotor_system_sfd_static(s, b, &op->sfd_eps[b], op->sfd_C[b]) == 0;
+    }
+}
+
+rotor_status rotor_operating_point_at(const rotor_system *s, const rotor_maneuver *mv,
+                                      double speed, rotor_operating_point *op, rotor_error *err)
+{
+    int n = s->n;
+    rotor_status st = ROTOR_OK;
+    static_conns *sc = malloc(sizeof *sc);
+    double *K = dense_alloc(n, n), *f = dense_alloc(n, 1);
+    if (!sc || !K || !f) {
+        st = rotor_fail(err, ROTOR_ENOMEM, "rotor_operating_point_at", "out of memory");
+        goto done;
+    }
+    sc->n = conn_collect_all(s, NULL, 0, sc->c, ROTOR_MAX_CONNS);
+    if (sc->n < 0) {
+        st = rotor_fail(err, ROTOR_EINVAL, "rotor_operating_point_at", "too many connections");
+        goto done;
+    }
+    /* the rest's problem with the loads that stand still at speed: the
+     * circulatory stiffness, the frame's K_B and its steady loads */
+    memcpy(K, s->K, (size_t)n * n * sizeof *K);
+    memcpy(f, s->f_g, (size_t)n * sizeof *f);
+    system_add_circulatory(s, speed, K);
+    if (mv)
+        system_maneuver_loads(s, mv, speed, f, K, NULL);
+    static_problem pb = {.K = K, .f = f, .where = "rotor_operating_point_at"};
+    if ((st = static_newton(s, &pb, sc, op->x, err)) != ROTOR_OK)
+        goto done;
+    memset(op->tangent, 0, sizeof op->tangent);
+    memset(op->load, 0, sizeof op->load);
+    static_bearings(s, sc, op->x, op->tangent, op->load);
+    for (int b = 0; b < s->model.n_bearings; b++) {
+        op->sfd[b] = conn_sfd_at(s, b, op->x, &op->sfd_eps[b], op->sfd_C[b]) == 0;
+        if (op->sfd[b] && !(op->sfd_eps[b] < 1)) {
+            char fd[96];
+            snprintf(fd, sizeof fd, "bearings.%s.ring.sfd", s->model.bearings[b].name);
+            st = rotor_fail_field(err, ROTOR_EINVAL, "rotor_operating_point_at", fd,
+                                  "bearing %s: under the loads at %g rad/s its ring sits at "
+                                  "eccentricity ratio %.4g of its squeeze-film damper",
+                                  s->model.bearings[b].name, speed, op->sfd_eps[b]);
+            goto done;
+        }
+    }
+done:
+    if (st != ROTOR_OK && err)
+        err->speed = speed;
+    free(sc);
+    free(K);
+    free(f);
     return st;
 }
 

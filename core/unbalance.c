@@ -83,8 +83,8 @@ static void work_free(unbalance_work *w)
     free(w->ipiv);
 }
 
-static rotor_status work_make(const rotor_system *sys, const rotor_maneuver *mv, double W,
-                              unbalance_work *w, rotor_error *err)
+static rotor_status work_make(const rotor_system *sys, const rotor_maneuver *mv,
+                              rotor_linearise at, double W, unbalance_work *w, rotor_error *err)
 {
     int n = sys->n;
     w->K = dense_alloc(n, n);
@@ -92,20 +92,17 @@ static rotor_status work_make(const rotor_system *sys, const rotor_maneuver *mv,
     w->A = malloc((size_t)n * n * sizeof *w->A);
     w->F = malloc((size_t)n * sizeof *w->F);
     w->ipiv = malloc((size_t)n * sizeof *w->ipiv);
-    if (!w->K || !w->D || !w->A || !w->F || !w->ipiv) {
-        work_free(w);
+    if (!w->K || !w->D || !w->A || !w->F || !w->ipiv)   /* the caller frees w */
         return rotor_fail(err, ROTOR_ENOMEM, "rotor_unbalance_response", "out of memory");
-    }
-    system_linearised(sys, mv, W, w->K, w->D);
-    return ROTOR_OK;
+    return system_linearised_at(sys, mv, W, at, w->K, w->D, err);
 }
 
 rotor_status rotor_unbalance_response(const rotor_system *sys, const rotor_maneuver *mv,
-                                      double W, double ratio, double *X_re, double *X_im,
-                                      rotor_error *err)
+                                      rotor_linearise at, double W, double ratio,
+                                      double *X_re, double *X_im, rotor_error *err)
 {
     unbalance_work w = {0};
-    rotor_status st = work_make(sys, mv, W, &w, err);
+    rotor_status st = work_make(sys, mv, at, W, &w, err);
     if (st == ROTOR_OK)
         st = unbalance_solve(sys, w.K, w.D, W, ratio, w.A, w.F, w.ipiv, X_re, X_im, err);
     work_free(&w);
@@ -127,7 +124,8 @@ rotor_status unbalance_point(const rotor_system *sys, const rotor_run *run,
         goto done;
     }
     /* K and D once for the speed; one solve per excitation line */
-    if (nl > 0 && (st = work_make(sys, &run->maneuver, run->speed, &w, err)) != ROTOR_OK)
+    if (nl > 0 &&
+        (st = work_make(sys, &run->maneuver, run->linearise, run->speed, &w, err)) != ROTOR_OK)
         goto done;
     for (int l = 0; l < nl && st == ROTOR_OK; l++) {
         st = unbalance_solve(sys, w.K, w.D, run->speed, r->line_ratio[l], w.A, w.F, w.ipiv, Xr,
@@ -157,7 +155,7 @@ static rotor_status frequency_solve(const rotor_system *sys, const rotor_run *ru
     double w = run->excitation;
     if (in < 0 || in >= n)
         return rotor_fail(err, ROTOR_EINVAL, "frequency_point", "no input DOF %d", in);
-    rotor_status st = work_make(sys, &run->maneuver, run->speed, wk, err);
+    rotor_status st = work_make(sys, &run->maneuver, run->linearise, run->speed, wk, err);
     if (st != ROTOR_OK)
         return st;
     for (int i = 0; i < n * n; i++)
@@ -217,7 +215,7 @@ rotor_status unbalance_phasor(const rotor_system *sys, const rotor_run *run, dou
     if (!Xr || !Xi)
         st = rotor_fail(err, ROTOR_ENOMEM, "unbalance_phasor", "out of memory");
     if (st == ROTOR_OK)
-        st = work_make(sys, &run->maneuver, run->speed, &w, err);
+        st = work_make(sys, &run->maneuver, run->linearise, run->speed, &w, err);
     if (st == ROTOR_OK)
         st = unbalance_solve(sys, w.K, w.D, run->speed, ratio, w.A, w.F, w.ipiv, Xr, Xi, err);
     if (st == ROTOR_OK) {

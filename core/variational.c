@@ -53,7 +53,7 @@ static rotor_status scaled_state_matrix(const rotor_system *sys, const rotor_run
         st = rotor_fail(err, ROTOR_ENOMEM, "rotor_resolution_of", "out of memory");
         goto done;
     }
-    system_linearised(sys, &run->maneuver, W, K, D);
+    system_linearised(sys, &run->maneuver, W, NULL, K, D);
     /* ball bearings at their static tangent (system_linearised), as the
      * integrator's linear_bearings floor has them; rub is out of contact
      * at rest */

@@ -237,7 +237,8 @@ static void test_campbell_at_rest_equals_modal(void **state)
     rotor_campbell_mode modes[16];
     int nm;
     rotor_error err;
-    assert_int_equal(rotor_campbell_point(s, 0, NULL, 16, ROTOR_CAMPBELL_MAX_ZETA,
+    assert_int_equal(rotor_campbell_point(s, 0, NULL, ROTOR_LINEARISE_REST,
+                                          16, ROTOR_CAMPBELL_MAX_ZETA,
                                           modes, NULL, &nm, &err), ROTOR_OK);
     assert_true(nm >= 8 && nf >= 4);
     for (int i = 0; i < 4; i++) {
@@ -305,7 +306,8 @@ static void test_gyroscopic_split_rigid_disk_limit(void **state)
     rotor_campbell_mode modes[8];
     int nm;
     rotor_error err;
-    assert_int_equal(rotor_campbell_point(s, W, NULL, 8, ROTOR_CAMPBELL_MAX_ZETA,
+    assert_int_equal(rotor_campbell_point(s, W, NULL, ROTOR_LINEARISE_REST,
+                                          8, ROTOR_CAMPBELL_MAX_ZETA,
                                           modes, NULL, &nm, &err), ROTOR_OK);
     /* modes: translation pair (no gyroscopic effect), then the conical
      * backward and forward modes */
@@ -370,7 +372,8 @@ static void test_cross_coupled_bearing_whirl_and_threshold(void **state)
         rotor_campbell_mode modes[8];
         int nm;
         rotor_error err;
-        assert_int_equal(rotor_campbell_point(s, 0, NULL, 8, ROTOR_CAMPBELL_MAX_ZETA,
+        assert_int_equal(rotor_campbell_point(s, 0, NULL, ROTOR_LINEARISE_REST,
+                                              8, ROTOR_CAMPBELL_MAX_ZETA,
                                               modes, NULL, &nm, &err), ROTOR_OK);
         /* the analytic roots of the forward factor */
         double complex b2 = 2 * (c - I * d), c0 = 2 * (k - I * q);
@@ -522,7 +525,8 @@ static double nearest_root_error(const rotor_system *s, double W)
     rotor_campbell_mode modes[16];
     int nm;
     rotor_error err;
-    assert_int_equal(rotor_campbell_point(s, W, NULL, 16, ROTOR_CAMPBELL_MAX_ZETA, modes, NULL,
+    assert_int_equal(rotor_campbell_point(s, W, NULL, ROTOR_LINEARISE_REST,
+                                          16, ROTOR_CAMPBELL_MAX_ZETA, modes, NULL,
                                           &nm, &err),
                      ROTOR_OK);
     double best = INFINITY;
@@ -590,7 +594,8 @@ static void test_critical_speed_matches_response_peak(void **state)
     int n = s->n, d1 = rotor_dof_node(s, 0, 2);
     double *Xr = malloc(sizeof *Xr * n), *Xi = malloc(sizeof *Xi * n), peak = 0, amp = 0;
     for (double W = 100; W <= 1500; W += 0.25) {
-        assert_int_equal(rotor_unbalance_response(s, NULL, W, 1, Xr, Xi, &err), ROTOR_OK);
+        assert_int_equal(rotor_unbalance_response(s, NULL, ROTOR_LINEARISE_REST,
+                                                  W, 1, Xr, Xi, &err), ROTOR_OK);
         double a = hypot(Xr[d1], Xi[d1]);
         if (a > amp) {
             amp = a;
@@ -620,7 +625,8 @@ static double major_at(const rotor_system *s, double W)
     int n = s->n, o = rotor_dof_node(s, 0, 2);
     double *Xr = malloc(sizeof *Xr * n), *Xi = malloc(sizeof *Xi * n);
     rotor_error err;
-    assert_int_equal(rotor_unbalance_response(s, NULL, W, 1, Xr, Xi, &err), ROTOR_OK);
+    assert_int_equal(rotor_unbalance_response(s, NULL, ROTOR_LINEARISE_REST,
+                                              W, 1, Xr, Xi, &err), ROTOR_OK);
     double ph[4] = {Xr[o], Xi[o], Xr[o + 1], Xi[o + 1]};
     free(Xr);
     free(Xi);

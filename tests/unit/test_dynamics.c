@@ -80,7 +80,8 @@ static void test_bearing_loads(void **state)
     int n = s->n, a = rotor_dof_node(s, 0, 1);
     double *Xr = malloc(sizeof *Xr * n), *Xi = malloc(sizeof *Xi * n), Fs[2];
     rotor_error err;
-    assert_int_equal(rotor_unbalance_response(s, NULL, 400, 1, Xr, Xi, &err), ROTOR_OK);
+    assert_int_equal(rotor_unbalance_response(s, NULL, ROTOR_LINEARISE_REST,
+                                              400, 1, Xr, Xi, &err), ROTOR_OK);
     rotor_system_bearing_static_load(s, 0, Fs);
     double k = m.bearings[0].kxx, big = 0;
     for (int i = 0; i < 20000; i++) {
@@ -142,7 +143,8 @@ static void test_linear_response_matches_frequency_domain(void **state)
     double peak = 0, amp = 0;
     rotor_error err;
     for (double W = 300; W <= 1200; W += 0.5) {
-        assert_int_equal(rotor_unbalance_response(s, NULL, W, 1, Xr, Xi, &err), ROTOR_OK);
+        assert_int_equal(rotor_unbalance_response(s, NULL, ROTOR_LINEARISE_REST,
+                                                  W, 1, Xr, Xi, &err), ROTOR_OK);
         double a = hypot(Xr[d1], Xi[d1]);
         if (a > amp) {
             amp = a;
@@ -158,7 +160,8 @@ static void test_linear_response_matches_frequency_domain(void **state)
         r.out_dof[1] = rotor_dof_node(s, 0, 4);
         rotor_response out;
         run(s, &r, NULL, &out);
-        assert_int_equal(rotor_unbalance_response(s, NULL, speeds[k], 1, Xr, Xi, &err), ROTOR_OK);
+        assert_int_equal(rotor_unbalance_response(s, NULL, ROTOR_LINEARISE_REST,
+                                                  speeds[k], 1, Xr, Xi, &err), ROTOR_OK);
         for (int o = 0; o < 2; o++) {
             int dof = r.out_dof[o];
             double complex xn = phasor(out.x[o], out.n_samples, out.dt, out.t0, speeds[k]);

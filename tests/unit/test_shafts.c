@@ -188,8 +188,10 @@ static void tied_gap(double k, double *freq_gap, double *resp_gap)
     rotor_error err;
     *resp_gap = 0;
     for (double W = 400; W <= 3000; W += 650) {
-        assert_int_equal(rotor_unbalance_response(a, NULL, W, 1, r1, i1, &err), ROTOR_OK);
-        assert_int_equal(rotor_unbalance_response(b, NULL, W, 1, r2, i2, &err), ROTOR_OK);
+        assert_int_equal(rotor_unbalance_response(a, NULL, ROTOR_LINEARISE_REST,
+                                                  W, 1, r1, i1, &err), ROTOR_OK);
+        assert_int_equal(rotor_unbalance_response(b, NULL, ROTOR_LINEARISE_REST,
+                                                  W, 1, r2, i2, &err), ROTOR_OK);
         for (int node = 1; node <= 5; node++) {
             int d1 = rotor_dof_node(a, 0, node), da = rotor_dof_node(b, 0, node),
                 db = rotor_dof_node(b, 1, node);
@@ -255,7 +257,8 @@ static void conical(double ratio, double *wb, double *wf, double *whirl_lo, doub
     rotor_campbell_mode modes[8];
     int nm;
     rotor_error err;
-    assert_int_equal(rotor_campbell_point(s, 500, NULL, 8, ROTOR_CAMPBELL_MAX_ZETA,
+    assert_int_equal(rotor_campbell_point(s, 500, NULL, ROTOR_LINEARISE_REST,
+                                          8, ROTOR_CAMPBELL_MAX_ZETA,
                                           modes, NULL, &nm, &err), ROTOR_OK);
     assert_true(nm >= 4);
     *wb = modes[2].freq;

@@ -297,7 +297,8 @@ static void test_floquet_linear_rotor_matches_campbell(void **state)
     rotor_campbell_mode modes[64];
     int nm = 0;
     rotor_error err;
-    assert_int_equal(rotor_campbell_point(s, speed, NULL, 64, ROTOR_CAMPBELL_MAX_ZETA,
+    assert_int_equal(rotor_campbell_point(s, speed, NULL, ROTOR_LINEARISE_REST,
+                                          64, ROTOR_CAMPBELL_MAX_ZETA,
                                           modes, NULL, &nm, &err), ROTOR_OK);
     double e128[64], e256[64];
     double w128 = floquet_error(s, speed, 128, nm, modes, e128);

@@ -529,6 +529,21 @@ static void test_sfd_run_records_eccentricity(void **state)
     rotor_system_free(s);
 }
 
+/* The full (2 pi) film's linearised damping at a ring offset (zx, zy) in
+ * its damper of clearance c, zero velocity: in the eccentricity frame pi (1
+ * + 2 eps^2)/s^5 radially and pi/s^3 tangentially (s^2 = 1 - eps^2) times
+ * coef, turned to x, y into want (2x2 row-major); returns the radial one. */
+static double full_film_damping(double coef, double zx, double zy, double c, double want[4])
+{
+    double rr = hypot(zx, zy), eps = rr / c, ex = zx / rr, ey = zy / rr, s2e = 1 - eps * eps;
+    double crr = coef * M_PI * (1 + 2 * eps * eps) / pow(s2e, 2.5);
+    double ctt = coef * M_PI / pow(s2e, 1.5);
+    want[0] = crr * ex * ex + ctt * ey * ey;
+    want[1] = want[2] = (crr - ctt) * ex * ey;
+    want[3] = crr * ey * ey + ctt * ex * ex;
+    return crr;
+}
+
 /* The linearised damper at rest (docs/supports.md): zero velocity, so no
  * displacement tangent; the damping is mu R L^3/c^3 times the 2 pi film's
  * A (half of it for the pi film, the mean over arc directions).  Centred:
@@ -557,24 +572,21 @@ static void test_sfd_linearised_at_rest(void **state)
     int r = s2->layout.ring[0];
     double zx = s2->x_static[r], zy = s2->x_static[r + 1], rr = hypot(zx, zy);
     assert_true(fabs(eps - rr / SFD_C) <= 1e-14);
-    double ex = zx / rr, ey = zy / rr, s2e = 1 - eps * eps;
-    double crr = coef * M_PI * (1 + 2 * eps * eps) / pow(s2e, 2.5), ctt = coef * M_PI / pow(s2e, 1.5);
-    double want[4] = {crr * ex * ex + ctt * ey * ey, (crr - ctt) * ex * ey, (crr - ctt) * ex * ey,
-                      crr * ey * ey + ctt * ex * ex};
+    double want[4], crr = full_film_damping(coef, zx, zy, SFD_C, want);
     for (int q = 0; q < 4; q++)
         assert_true(fabs(C[q] - want[q]) <= 1e-10 * crr);
     print_message("measured: static eps %.4f (sag %.3g m), linearised damping %.6g / %.6g N s/m\n",
-                  eps, rr, crr, ctt);
+                  eps, rr, crr, coef * M_PI / pow(1 - eps * eps, 1.5));
     /* the damper's part of system_linearised: C into D, a zero into K */
     int n = s2->n;
     double *K = dense_alloc(n, n), *D = dense_alloc(n, n);
-    conn_sfd_linearised(s2, K, D);
+    conn_sfd_linearised(s2, s2->x_static, K, D);
     for (int i = 0; i < n * n; i++)
         assert_true(K[i] == 0);
     assert_true(fabs(D[r * n + r] - want[0]) <= 1e-10 * crr);
     assert_true(fabs(D[r * n + r + 1] - want[1]) <= 1e-10 * crr);
     assert_true(fabs(D[(r + 1) * n + r + 1] - want[3]) <= 1e-10 * crr);
-    system_linearised(s2, NULL, 0, NULL, D);
+    system_linearised(s2, NULL, 0, NULL, NULL, D);
     assert_true(fabs(D[r * n + r] - (s2->C[r * n + r] + want[0])) <= 1e-10 * crr);
     free(K);
     free(D);
@@ -588,9 +600,11 @@ static void test_sfd_linearised_at_rest(void **state)
     rotor_campbell_mode ma[8], mb[8];
     int na = 0, nb = 0;
     rotor_error err;
-    assert_int_equal(rotor_campbell_point(s, 100, NULL, 8, ROTOR_CAMPBELL_MAX_ZETA,
+    assert_int_equal(rotor_campbell_point(s, 100, NULL, ROTOR_LINEARISE_REST,
+                                          8, ROTOR_CAMPBELL_MAX_ZETA,
                                           ma, NULL, &na, &err), ROTOR_OK);
-    assert_int_equal(rotor_campbell_point(sb, 100, NULL, 8, ROTOR_CAMPBELL_MAX_ZETA,
+    assert_int_equal(rotor_campbell_point(sb, 100, NULL, ROTOR_LINEARISE_REST,
+                                          8, ROTOR_CAMPBELL_MAX_ZETA,
                                           mb, NULL, &nb, &err), ROTOR_OK);
     print_message("measured: Campbell at 100 rad/s, first mode: zeta %.4f on SFDs, %.4f on "
                   "bare rings (%.1f vs %.1f rad/s)\n",
@@ -598,6 +612,50 @@ static void test_sfd_linearised_at_rest(void **state)
     assert_true(ma[0].zeta > 2 * mb[0].zeta);
     rotor_system_free(sb);
     rotor_system_free(s2);
+    rotor_system_free(s);
+}
+
+/* The damper at an operating point (docs/model.md s6, linearisation
+ * "loaded"): in a 5 G pull-up the ring moves off its damper's centre
+ * (the full film, centred at rest), and the linearised system's damping at
+ * the ring is the off-centre closed form there (as at rest above), not the
+ * centred film's pi coef. */
+static void test_sfd_linearised_at_operating_point(void **state)
+{
+    (void)state;
+    rotor_model m;
+    paper_on_sfds(&m, ROTOR_CAVITATION_FULL);
+    rotor_system *s = make(&m);
+    rotor_run run;
+    rotor_run_defaults(s, 1000, &run);
+    run.maneuver.attitude = ROTOR_ATTITUDE_PITCH;
+    run.maneuver.G = 5;
+    int n = s->n, r = s->layout.ring[0];
+    rotor_operating_point op;
+    op.x = dense_alloc(n, 1);
+    rotor_error err;
+    assert_int_equal(rotor_operating_point_at(s, &run.maneuver, 1000, &op, &err), ROTOR_OK);
+    assert_true(op.sfd[0] && op.sfd[1] && !op.sfd[2]);
+    double coef = coef_of(SFD_MU, SFD_R, SFD_L, SFD_C);
+    double zx = op.x[r] - s->sfd_centre[0][0], zy = op.x[r + 1] - s->sfd_centre[0][1];
+    double rr = hypot(zx, zy), eps = rr / SFD_C;
+    assert_true(fabs(op.sfd_eps[0] - eps) <= 1e-14 && eps > 0.3 && eps < 1);
+    double want[4], crr = full_film_damping(coef, zx, zy, SFD_C, want);
+    double *D = dense_alloc(n, n), *D0 = dense_alloc(n, n);
+    system_linearised(s, &run.maneuver, 1000, &op, NULL, D);
+    system_linearised(s, &run.maneuver, 1000, NULL, NULL, D0);
+    for (int i = 0; i < 2; i++)
+        for (int j = 0; j < 2; j++) {
+            double got = D[(r + i) * n + r + j] - D0[(r + i) * n + r + j];
+            double centred = i == j ? M_PI * coef : 0;
+            assert_true(fabs(got - (want[2 * i + j] - centred)) <= 1e-9 * crr);
+        }
+    print_message("measured: pitch G = 5 at 1000 rad/s: bearing 1's ring at eps %.4f of its "
+                  "damper, damping yy %.6g N s/m (centred %.6g)\n",
+                  eps, want[3], M_PI * coef);
+    free(D);
+    free(D0);
+    free(op.x);
     rotor_system_free(s);
 }
 
@@ -974,6 +1032,7 @@ int main(void)
         cmocka_unit_test(test_ring_at_clearance_fails_with_reason),
         cmocka_unit_test(test_sfd_run_records_eccentricity),
         cmocka_unit_test(test_sfd_linearised_at_rest),
+        cmocka_unit_test(test_sfd_linearised_at_operating_point),
         cmocka_unit_test(test_sfd_lowers_first_critical_peak),
         cmocka_unit_test(test_casing_layout_gravity_maneuver),
         cmocka_unit_test(test_casing_rub_action_equals_reaction),
