@@ -52,6 +52,10 @@
 #define CAMPBELL_S_BASE 1e-3
 #define CAMPBELL_S_PER_DOF3 7e-9
 #define UNBALANCE_S_PER_DOF3 5e-10      /* a complex LU per speed and line */
+/* linearisation "loaded": the operating point's Newton at each speed
+ * evaluated (measured 0.37 ms on the paper rotor, 6 ms at 520 DOF) */
+#define OPERATING_S_BASE 1e-3
+#define OPERATING_S_PER_DOF3 2e-10
 #define CAMPBELL_REFINE_MAX 512         /* eigenproblems for refining crossings */
 #define PEAK_SOLVES_MAX 20000           /* linear solves for refining peaks */
 #define PEAK_SOLVES_PER_CURVE 160.0     /* four peaks of 40 solves */
@@ -90,6 +94,15 @@ static double campbell_speed_s(double dof)
     return CAMPBELL_S_BASE + CAMPBELL_S_PER_DOF3 * dof * dof * dof;
 }
 
+/* The operating point a linear analysis solves at each speed it
+ * evaluates with linearisation "loaded" (0 at rest). */
+static double operating_s(const api_request *req, double dof)
+{
+    return req->base.run.linearise == ROTOR_LINEARISE_LOADED
+               ? OPERATING_S_BASE + OPERATING_S_PER_DOF3 * dof * dof * dof
+               : 0;
+}
+
 /* Bearings tabulated over speed make a new system at every speed. */
 static int tabulated(const rotor_model *m)
 {
@@ -122,7 +135,7 @@ int api_campbell_refine_evals(const api_request *req)
 {
     double dof, ch;
     model_size(&req->base.model, &dof, &ch);
-    double trial = campbell_speed_s(dof) + trial_build_s(req, dof);
+    double trial = campbell_speed_s(dof) + operating_s(req, dof) + trial_build_s(req, dof);
     return (int)min2(floor(API_MAX_UNCANCELLABLE_S / trial), CAMPBELL_REFINE_MAX);
 }
 
@@ -132,7 +145,7 @@ int api_campbell_refine_evals(const api_request *req)
  * response's speed stays). */
 static double peak_solve_s(const api_request *req, double dof)
 {
-    return CAMPBELL_S_BASE + UNBALANCE_S_PER_DOF3 * dof * dof * dof +
+    return CAMPBELL_S_BASE + UNBALANCE_S_PER_DOF3 * dof * dof * dof + operating_s(req, dof) +
            (req->analysis == ROTOR_ANALYSIS_UNBALANCE ? trial_build_s(req, dof) : 0);
 }
 
@@ -242,12 +255,13 @@ void api_budget_estimate(const api_request *req, api_budget *out)
         held_samples = 2 * samples;   /* a point's record, two points at a time */
         break;
     case ROTOR_ANALYSIS_CAMPBELL: {
-        double per_speed = campbell_speed_s(dof);
+        double per_speed = campbell_speed_s(dof) + operating_s(req, dof);
         /* the 1x line and one per spool at most */
         double lines = 1 + (req->base.model.n_shafts > 1 ? req->base.model.n_shafts : 0);
         double refine = api_campbell_refine_evals(req);
         double trials = min2(refine, lines * CAMPBELL_REFINE_PER_LINE);
-        out->cpu_s = build_s + (points + trials) * per_speed +
+        /* the result solves each speed's operating point again */
+        out->cpu_s = build_s + (points + trials) * per_speed + points * operating_s(req, dof) +
                      (builds_per_point(req) ? (points + trials) * build_s : 0);
         if (per_speed > out->uncancellable_s)
             out->uncancellable_s = per_speed;
@@ -281,10 +295,11 @@ void api_budget_estimate(const api_request *req, api_budget *out)
         /* one solve per frequency, the system linearised at the run speed;
          * the peaks' solves (x and y of each node) as an unbalance
          * response's */
-        double per_point = CAMPBELL_S_BASE + UNBALANCE_S_PER_DOF3 * dof * dof * dof;
+        double per_point = CAMPBELL_S_BASE + UNBALANCE_S_PER_DOF3 * dof * dof * dof +
+                           operating_s(req, dof);
         double peaks = min2(api_peak_solves(req), 2.0 * req->n_out * PEAK_SOLVES_PER_CURVE) *
                        peak_solve_s(req, dof);
-        out->cpu_s = build_s + points * per_point + peaks;
+        out->cpu_s = build_s + points * per_point + peaks + operating_s(req, dof);
         if (per_point > out->uncancellable_s)
             out->uncancellable_s = per_point;
         if (peaks > out->uncancellable_s)
@@ -295,7 +310,9 @@ void api_budget_estimate(const api_request *req, api_budget *out)
     case ROTOR_ANALYSIS_UNBALANCE: {
         /* one line per spin ratio: at most one per shaft */
         double lines = req->base.model.n_shafts > 0 ? req->base.model.n_shafts : 1;
-        double per_speed = lines * (CAMPBELL_S_BASE + UNBALANCE_S_PER_DOF3 * dof * dof * dof);
+        /* and the result solves each speed's operating point again */
+        double per_speed = lines * (CAMPBELL_S_BASE + UNBALANCE_S_PER_DOF3 * dof * dof * dof) +
+                           2 * operating_s(req, dof);
         /* the peaks' solves: expected PEAK_SOLVES_PER_CURVE per node and
          * line, at most the budget */
         double peaks = min2(api_peak_solves(req), lines * req->n_out * PEAK_SOLVES_PER_CURVE) *

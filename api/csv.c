@@ -614,6 +614,62 @@ static table_status table_campbell_thresholds(FILE *f, const json_t *doc)
     return TABLE_OK;
 }
 
+/* One speed's rows of operating_points: per bearing of the model, its
+ * load, its inner shaft node's position and its damper's eccentricity
+ * ratio at operating point op (NULL: a point that failed, one row). */
+static void operating_rows(FILE *f, const json_t *speed, const json_t *op)
+{
+    const json_t *loads = json_object_get(op, "bearing_loads");
+    const json_t *st = json_object_get(op, "static"), *sfd = json_object_get(op, "sfd");
+    static const char *const xy[] = {"x", "y"}, *const eps[] = {"eps"};
+    if (!json_is_object(loads)) {
+        put_json(f, speed);
+        fputs(",,,,,,\n", f);
+        return;
+    }
+    const char *name;
+    const json_t *b;
+    json_object_foreach((json_t *)loads, name, b) {
+        put_json(f, speed);
+        sep(f);
+        put_text(f, name);
+        put_members(f, b, xy, 2);
+        put_members(f, json_object_get(st, name), xy, 2);
+        put_members(f, json_object_get(sfd, name), eps, 1);
+        eol(f);
+    }
+}
+
+/* operating_points (campbell, unbalance_response, frequency_response with
+ * linearisation "loaded"): speed [rad/s], bearing, load_x, load_y [N] (on
+ * the shaft at its inner race), x, y [m] (that shaft node), sfd_eps (empty
+ * without a damper).  One row per speed and bearing; a speed whose point
+ * failed has one row, empty but for its speed. */
+static table_status table_operating_points(FILE *f, const json_t *doc)
+{
+    static const char *const names[] = {"campbell", "unbalance_response", "frequency_response"};
+    const json_t *sec = NULL, *ops = NULL, *one = NULL;
+    for (size_t i = 0; i < sizeof names / sizeof names[0] && !ops && !one; i++) {
+        sec = json_object_get(doc, names[i]);
+        ops = array_member(sec, "operating_points");
+        one = json_object_get(sec, "operating_point");
+    }
+    if (!ops && !json_is_object(one))
+        return TABLE_ABSENT;
+    if (!f)
+        return TABLE_OK;
+    fputs("speed [rad/s],bearing,load_x [N],load_y [N],x [m],y [m],sfd_eps\n", f);
+    if (!ops) {
+        operating_rows(f, json_object_get(sec, "speed"), one);
+        return TABLE_OK;
+    }
+    const json_t *speeds = array_member(sec, "speeds"), *op;
+    size_t i;
+    json_array_foreach(ops, i, op)
+        operating_rows(f, json_array_get(speeds, i), op);
+    return TABLE_OK;
+}
+
 /* critical_speed_map: line, index, k [N/m], mode, speed [rad/s],
  * whirl_index, refined, problem.  One row per critical speed of each
  * stiffness (mode: its rank by speed), the 1x line's first, then each
@@ -1157,6 +1213,7 @@ static const struct {
     {"support_intersections", table_support_intersections},
     {"frequency_response", table_frequency},
     {"frequency_peaks", table_frequency_peaks},
+    {"operating_points", table_operating_points},
 };
 #define N_TABLES (sizeof tables / sizeof tables[0])
 

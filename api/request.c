@@ -17,11 +17,13 @@
 
 static const char *const TOP_KEYS[] = {"analysis", "speed", "attitude", "G",      "rub",   "maneuver",
                                        "preset",   "model", "solver",   "output", "sweep", "name",
-                                       "tags",     NULL};
+                                       "tags",     "linearisation", NULL};
 /* ANALYSES: api_analysis_names (api/analyses.c), in the order of
  * rotor_analysis; ATTITUDES in the order of rotor_attitude */
 #define ANALYSES api_analysis_names
 static const char *const ATTITUDES[] = {"none", "pitch", "yaw", "roll", "custom", NULL};
+/* linearisation, in the order of rotor_linearise */
+static const char *const LINEARISATIONS[] = {"rest", "loaded", NULL};
 /* solver.transient, in the order of rotor_transient */
 static const char *const TRANSIENTS[] = {"fixed", "auto", NULL};
 static const char *const MANEUVER_KEYS[] = {"v", "sense", "custom", NULL};
@@ -793,6 +795,26 @@ static void parse_operating(const json_t *doc, api_request *req, api_errors *e)
     req->has_operating = !bad;
 }
 
+/* linearisation (campbell, unbalance_response, frequency_response): what
+ * the linear analysis linearises the bearings and dampers about, the
+ * static equilibrium at rest or the operating point at each speed
+ * (docs/model.md s6). */
+static void parse_linearisation(const json_t *doc, api_request *req, api_errors *e)
+{
+    int at = ROTOR_LINEARISE_REST;
+    if (!json_object_get(doc, "linearisation"))
+        return;
+    if (req->analysis != ROTOR_ANALYSIS_CAMPBELL && req->analysis != ROTOR_ANALYSIS_UNBALANCE &&
+        req->analysis != ROTOR_ANALYSIS_FREQUENCY_RESPONSE) {
+        api_errors_add(e, "/linearisation",
+                       "only for the linear analyses campbell, unbalance_response and "
+                       "frequency_response");
+        return;
+    }
+    if (api_get_enum(doc, "linearisation", "", 0, 0, LINEARISATIONS, &at, e))
+        req->base.run.linearise = (rotor_linearise)at;
+}
+
 /* solver.period_revs (periodic, continuation) and output.lyapunov
  * (response, bifurcation), docs/model.md s13. */
 static void parse_stability(const json_t *doc, api_request *req, int model_ok, api_errors *e)
@@ -1278,6 +1300,8 @@ static json_t *build_normalised(const api_request *req, const api_sweep_form *fo
     api_set_real(o, "speed", run->speed, &bad);
     put(o, "attitude", json_string(ATTITUDES[run->maneuver.attitude]), &bad);
     api_set_real(o, "G", run->maneuver.G, &bad);
+    if (run->linearise != ROTOR_LINEARISE_REST)   /* the default is left out: hashes hold */
+        put(o, "linearisation", json_string(LINEARISATIONS[run->linearise]), &bad);
     json_t *rub = json_object();
     if (put(o, "rub", rub, &bad) == 0)
         for (int d = 0; d < m->n_disks; d++)
@@ -1500,8 +1524,10 @@ json_t *api_request_normalise(const json_t *doc, api_request *req, api_errors *e
                        "unbalance_response needs an unbalanced disk (m > 0 and e > 0)");
     parse_output(doc, req, model_ok, e);
     parse_stability(doc, req, model_ok, e);
-    if (analysis_ok)
+    if (analysis_ok) {
         parse_operating(doc, req, e);
+        parse_linearisation(doc, req, e);
+    }
     if (analysis_ok)   /* whether a sweep is allowed depends on the analysis */
         parse_sweep(doc, req, model_json, model_ok, &form, e);
     if (tabulated && req->analysis == ROTOR_ANALYSIS_CONTINUATION &&

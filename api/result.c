@@ -76,58 +76,50 @@ static json_t *xy(builder *b, double x, double y, const char *where)
 
 /* ---- model --------------------------------------------------------------- */
 
-static json_t *model_section(builder *b, const rotor_system *sys)
+/* The members "static", "bearing_loads" and (with dampers) "sfd" of a
+ * state the linear analyses linearise about, into o: the static
+ * equilibrium at rest (the model's, prefix "model") or an operating point
+ * (docs/model.md s6).  static: {x, y} of every disk, every bearing's inner
+ * shaft node, every ring as <bearing>.ring and every casing;
+ * bearing_loads: the force each bearing puts on the shaft at its inner
+ * race; sfd: each damper's eccentricity ratio and the 2x2 damping it adds
+ * to the linearised system. */
+static void state_members(builder *b, json_t *o, const rotor_system *sys,
+                          const rotor_operating_point *op, const char *prefix)
 {
     const rotor_model *m = rotor_system_model(sys);
-    const double *freqs = NULL, *x = rotor_system_static(sys);
-    int n = rotor_system_natural_frequencies(sys, &freqs);
-    double alpha = 0, beta = 0;
-    rotor_system_rayleigh(sys, &alpha, &beta);
-    json_t *o = new_object(b), *ray = new_object(b), *st = new_object(b);
-    if (!o || !ray || !st) {
-        json_decref(o);
-        json_decref(ray);
-        json_decref(st);
-        return NULL;
-    }
-    set(b, o, "dof", json_integer(rotor_system_dof(sys)));
-    set(b, o, "natural_frequencies", num_array(b, freqs, n, 1, "model.natural_frequencies"));
-    set(b, ray, "alpha", num(b, alpha, "model.rayleigh"));
-    set(b, ray, "beta", num(b, beta, "model.rayleigh"));
-    set(b, o, "rayleigh", ray);
-    for (int d = 0; d < m->n_disks; d++) {
+    const double *x = op->x;
+    char ws[96], wl[96], wd[96];
+    snprintf(ws, sizeof ws, "%s.static", prefix);
+    snprintf(wl, sizeof wl, "%s.bearing_loads", prefix);
+    snprintf(wd, sizeof wd, "%s.sfd", prefix);
+    json_t *st = new_object(b);
+    set(b, o, "static", st);
+    for (int d = 0; st && d < m->n_disks; d++) {
         int k = rotor_dof_node(sys, m->disks[d].shaft, m->disks[d].node);
-        set(b, st, m->disks[d].name, xy(b, x[k], x[k + 1], "model.static"));
+        set(b, st, m->disks[d].name, xy(b, x[k], x[k + 1], ws));
     }
-    for (int i = 0; i < m->n_bearings; i++) {
+    for (int i = 0; st && i < m->n_bearings; i++) {
         char name[API_NAME_LEN];
         int k = rotor_dof_node(sys, m->bearings[i].shaft, m->bearings[i].node);
-        set(b, st, m->bearings[i].name, xy(b, x[k], x[k + 1], "model.static"));
+        set(b, st, m->bearings[i].name, xy(b, x[k], x[k + 1], ws));
         k = rotor_dof_ring(sys, i);
         if (k < 0)
             continue;
         snprintf(name, sizeof name, "%s.ring", m->bearings[i].name);
-        set(b, st, name, xy(b, x[k], x[k + 1], "model.static"));
+        set(b, st, name, xy(b, x[k], x[k + 1], ws));
     }
-    for (int c = 0; c < m->n_casings; c++) {
+    for (int c = 0; st && c < m->n_casings; c++) {
         int k = rotor_dof_casing(sys, c);
-        set(b, st, m->casings[c].name, xy(b, x[k], x[k + 1], "model.static"));
+        set(b, st, m->casings[c].name, xy(b, x[k], x[k + 1], ws));
     }
-    set(b, o, "static", st);
-    /* the bearings' loads at rest: the force on the shaft at each inner race */
     json_t *loads = new_object(b);
-    for (int i = 0; loads && i < m->n_bearings; i++) {
-        double F[2];
-        rotor_system_bearing_static_load(sys, i, F);
-        set(b, loads, m->bearings[i].name, xy(b, F[0], F[1], "model.bearing_loads"));
-    }
     set(b, o, "bearing_loads", loads);
-    /* the squeeze-film dampers at rest (docs/supports.md): eccentricity
-     * ratio and the damping they add to the linearised system */
+    for (int i = 0; loads && i < m->n_bearings; i++)
+        set(b, loads, m->bearings[i].name, xy(b, op->load[i][0], op->load[i][1], wl));
     json_t *sfd = NULL;
     for (int i = 0; i < m->n_bearings; i++) {
-        double eps, C[4];
-        if (rotor_system_sfd_static(sys, i, &eps, C) != 0)
+        if (!op->sfd[i])
             continue;
         if (!sfd && !(sfd = new_object(b)))
             break;
@@ -135,16 +127,45 @@ static json_t *model_section(builder *b, const rotor_system *sys)
         if (!d || !cm) {
             json_decref(d);
             json_decref(cm);
+            b->bad = 1;
             break;
         }
-        set(b, d, "eps", num(b, eps, "model.sfd"));
-        append(b, cm, num_array(b, C, 2, 1, "model.sfd"));
-        append(b, cm, num_array(b, C + 2, 2, 1, "model.sfd"));
+        set(b, d, "eps", num(b, op->sfd_eps[i], wd));
+        append(b, cm, num_array(b, op->sfd_C[i], 2, 1, wd));
+        append(b, cm, num_array(b, op->sfd_C[i] + 2, 2, 1, wd));
         set(b, d, "damping", cm);
         set(b, sfd, m->bearings[i].name, d);
     }
     if (sfd)
         set(b, o, "sfd", sfd);
+}
+
+static json_t *model_section(builder *b, const rotor_system *sys)
+{
+    const rotor_model *m = rotor_system_model(sys);
+    const double *freqs = NULL;
+    int n = rotor_system_natural_frequencies(sys, &freqs);
+    double alpha = 0, beta = 0;
+    rotor_system_rayleigh(sys, &alpha, &beta);
+    json_t *o = new_object(b), *ray = new_object(b);
+    if (!o || !ray) {
+        json_decref(o);
+        json_decref(ray);
+        return NULL;
+    }
+    set(b, o, "dof", json_integer(rotor_system_dof(sys)));
+    set(b, o, "natural_frequencies", num_array(b, freqs, n, 1, "model.natural_frequencies"));
+    set(b, ray, "alpha", num(b, alpha, "model.rayleigh"));
+    set(b, ray, "beta", num(b, beta, "model.rayleigh"));
+    set(b, o, "rayleigh", ray);
+    rotor_operating_point rest;
+    if (!(rest.x = malloc(sizeof(double) * (size_t)rotor_system_dof(sys)))) {
+        b->bad = 1;
+    } else {
+        rotor_system_rest_point(sys, &rest);
+        state_members(b, o, sys, &rest, "model");
+        free(rest.x);
+    }
     /* where each shaft's nodes are and how fast it turns */
     json_t *shafts = new_object(b);
     for (int sh = 0; shafts && sh < m->n_shafts; sh++) {
@@ -1114,6 +1135,42 @@ static json_t *threshold_list(builder *b, const rotor_campbell *c)
 /* Campbell: core tracks the branches across speeds (rotor_campbell_track:
  * eigenvector MAC), labels them and finds the 1x crossings and the
  * stability thresholds. */
+/* With linearisation "loaded" (docs/model.md s6): the state each sweep
+ * point linearised about, into o: "operating_points", one entry per speed
+ * of the sweep ({speed, static, bearing_loads, sfd}, null where the point
+ * failed), or a frequency response's one "operating_point" at its speed. */
+static void operating_points(builder *b, json_t *o, const api_job *job, const char *where)
+{
+    if (job->req.base.run.linearise != ROTOR_LINEARISE_LOADED)
+        return;
+    const rotor_sweep *sw = job->sweep;
+    const rotor_system *sys = rotor_sweep_system(sw);
+    int one = job->req.analysis == ROTOR_ANALYSIS_FREQUENCY_RESPONSE;
+    int n = one ? 1 : rotor_sweep_count(sw);
+    json_t *a = one ? NULL : new_array(b);
+    if (!one)
+        set(b, o, "operating_points", a);
+    rotor_operating_point op;
+    if (!(op.x = malloc(sizeof(double) * (size_t)rotor_system_dof(sys))))
+        b->bad = 1;
+    for (int i = 0; i < n && !b->bad; i++) {
+        rotor_error err;
+        memset(&err, 0, sizeof err);
+        json_t *e = NULL;
+        if (rotor_sweep_operating_point(sw, i, &op, &err) == ROTOR_OK &&
+            (e = new_object(b)) != NULL) {
+            double speed = one ? job->req.base.run.speed : rotor_sweep_value(sw, i);
+            set(b, e, "speed", num(b, speed, where));
+            state_members(b, e, sys, &op, where);
+        }
+        if (one)
+            set(b, o, "operating_point", e ? e : json_null());
+        else
+            append(b, a, e ? e : json_null());
+    }
+    free(op.x);
+}
+
 static void campbell_section(builder *b, json_t *doc, const api_job *job, json_t *failures)
 {
     const rotor_sweep *sw = job->sweep;
@@ -1166,6 +1223,7 @@ static void campbell_section(builder *b, json_t *doc, const api_job *job, json_t
     for (int i = 0; i < c.n_critical; i++)
         append(b, crit, num(b, c.critical[i], "campbell.critical_speeds"));
     set(b, o, "stability_thresholds", threshold_list(b, &c));
+    operating_points(b, o, job, "campbell.operating_points");
     /* one excitation line per spool (docs/model.md s12) */
     const rotor_model *md = rotor_system_model(rotor_sweep_system(sw));
     json_t *lines = new_array(b);
@@ -1333,6 +1391,7 @@ static void frequency_section(builder *b, json_t *doc, const api_job *job, json_
         put_peaks(b, no, "x_peaks", "frequency", sw, 0, k, ROTOR_PEAK_X, &solves, NULL);
         put_peaks(b, no, "y_peaks", "frequency", sw, 0, k, ROTOR_PEAK_Y, &solves, NULL);
     }
+    operating_points(b, o, job, "frequency_response.operating_point");
 }
 
 /* Mode j's critical speed at point i (NAN: none, or the point failed). */
@@ -1635,6 +1694,7 @@ static void unbalance_section(builder *b, json_t *doc, const api_job *job, json_
                       job->req.has_operating ? job->req.operating : NULL);
         }
     }
+    operating_points(b, o, job, "unbalance_response.operating_points");
     append_failures(b, failures, sw);
 }
 

@@ -35,8 +35,8 @@ static void usage(void)
                     "bifurcation_points, multipliers, lyapunov, unbalance_response,\n"
                     "unbalance_peaks, campbell_shapes, campbell_support_shapes,\n"
                     "campbell_crossings, campbell_thresholds, critical_speed_map,\n"
-                    "support_intersections, frequency_response, frequency_peaks; default the\n"
-                    "analysis's main table).\n");
+                    "support_intersections, frequency_response, frequency_peaks,\n"
+                    "operating_points; default the analysis's main table).\n");
 }
 
 static double now_s(void)

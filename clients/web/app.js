@@ -293,6 +293,9 @@ function requestFromForm() {
     // both or neither: one alone is the daemon's error to show, at its field
     req.output = Object.assign(req.output || {}, { operating_speeds: [opMin, opMax].map(v => (v === undefined ? null : v)) });
   }
+  if (['campbell', 'unbalance_response', 'frequency_response'].includes(analysis) && field('linearisation').checked) {
+    req.linearisation = 'loaded';
+  }
   if (analysis === 'critical_speed_map') {
     req.sweep = { from: num('csm.from'), to: num('csm.to'), points: num('csm.points'),
       speeds: { from: 0, to: num('csm.speeds_to'), step: num('csm.speeds_step') } };
@@ -1486,6 +1489,13 @@ function summary(r) {
       const t = onsets[0];
       parts.push(`unstable above ${fmt(t.speed)} rad/s (mode ${t.mode + 1}, ${t.whirl}, ${fmt(t.freq)} rad/s)`);
     }
+  }
+  // linearised about each speed's operating point: the bearings' largest load there
+  const lin = ['campbell', 'unbalance_response', 'frequency_response'].map(k => r[k]).find(x => x && (x.operating_points || x.operating_point));
+  if (lin) {
+    const loads = [].concat(lin.operating_points || [lin.operating_point]).filter(Boolean)
+      .flatMap(op => Object.values(op.bearing_loads).map(f => Math.hypot(f.x, f.y)));
+    parts.push('linearised about the operating point' + (loads.length ? `, bearing loads up to ${fmt(Math.max(...loads))} N` : ''));
   }
   if (r.critical_speed_map) {
     // where the modes meet the bearings' own stiffness: the critical speeds they predict

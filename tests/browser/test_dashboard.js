@@ -489,6 +489,25 @@ async function main() {
       thr.length === 1 && thr[0].onset && zm.length === 1 && zm[0] === thr[0].speed &&
       thrSummary.includes(`unstable above ${String(Number(thr[0].speed.toPrecision(4)))} rad/s`), `${JSON.stringify(thr)} ${zm} ${thrSummary}`);
 
+    // linearised about the operating point: the form's box sends it, the
+    // summary says so with the bearings' largest load there
+    await page.goto(url + '/');
+    await page.selectOption('select[name=analysis]', 'campbell');
+    await page.check('input[name=linearisation]');
+    const linReq = JSON.parse(await page.textContent('#request-json'));
+    await page.uncheck('input[name=linearisation]');
+    const linId = await finished({ analysis: 'campbell', attitude: 'pitch', G: 5, linearisation: 'loaded',
+      sweep: { values: [500, 1500] } });
+    const linOps = (await call('GET', `/v1/jobs/${linId}/result`)).campbell.operating_points;
+    await page.goto(url + '/#job=' + linId);
+    await shown(linId);
+    const linSummary = await page.textContent('#result-summary');
+    const linMax = Math.max(...linOps.flatMap(op => Object.values(op.bearing_loads).map(f => Math.hypot(f.x, f.y))));
+    check('the form asks for the operating point and the summary gives its bearing loads',
+      linReq.linearisation === 'loaded' &&
+      linSummary.includes(`linearised about the operating point, bearing loads up to ${String(Number(linMax.toPrecision(4)))} N`),
+      `${JSON.stringify(linReq)} ${linSummary}`);
+
     // compare two runs: tick them, press compare, one overlay per plot
     const a = await finished(Object.assign({}, { analysis: 'response', speed: 2400, attitude: 'pitch', G: 2.5,
       rub: { disk1: true, disk2: true }, solver: { transient_revs: 100, record_revs: 64, steps_per_rev: 128 } }));

@@ -25,6 +25,9 @@ What is implemented here (docs/model.md section in brackets):
   * The run starts at t = 0 from the static equilibrium at zero velocity
     (s9); integrated here by scipy's DOP853 (rtol 1e-10, atol 1e-15 m)
     instead of rotord's Newmark.
+  * The operating point of the linear analyses (s6, linearisation
+    "loaded"): the static equilibrium under gravity and the maneuver's
+    steady loads at speed, and the roots of the system linearised there.
   * Several shafts (s12), for one test: DOF shaft after shaft in name
     order, each at its signed speed ratio (gyroscopics, unbalance, cage,
     friction sign, maneuver moments), linear bearings with cross-coupled k
@@ -66,6 +69,12 @@ shrink with the step (ratio 1.00). Relative difference at 2048 steps/rev:
   kxy        linear bearing's kxy/kyx swapped  two shafts (already its static state differs)
 The unmutated differences are 1.4e-6 .. 2.0e-5 at 2048 steps/rev, falling
 fourfold per halving of the step (ratios 3.95 .. 4.04).
+(e), the linearisation about the operating point under four maneuvers (no
+time integration: rotord's operating point and Campbell roots against the
+loaded static solve and eigenvalues here, 9e-15 and 7e-13 unmutated),
+fails under KB (roots 5.8e-4), moment (positions 0.21), mforce (0.56),
+zload (0.09), coriolis (roots 3.0e-2), Idalpha (positions 7.5e-3), gyro
+(roots 3.0e-2) and damping (roots 2.7e-2).
 
 Needs numpy and scipy: the e2e runner's python3 may not have them, so this
 re-runs itself under Debian's /usr/bin/python3, or says SKIP loudly."""
@@ -755,9 +764,81 @@ def test_d_two_shafts_inter_shaft_ball_bearing():
     second_order(errs, 3e-5)
 
 
+def loaded_linearisation(rot):
+    """The operating point (docs/model.md s6, linearisation "loaded"):
+    (K + K_B) x + f_b(x) = f_g + f_a at the run speed by Newton from the rest
+    state, then the roots of M q'' + (C + W G + C_B) q' + (K + K_B + the
+    balls' tangent there) q = 0 with Im > 0, ascending."""
+    K = rot.Kshaft + rot.Kr + rot.KB
+    f = rot.fg + rot.fm
+    x = rot.x0.copy()
+    for it in range(100):
+        fc, J = rot.conn_static(x)
+        res = K @ x - fc - f
+        if np.max(np.abs(res)) < 1e-11 * (-rot.fg.sum()):
+            break
+        x = x + np.linalg.solve(K - J, -res)
+    else:
+        raise AssertionError("loaded static Newton did not converge")
+    _, J = rot.conn_static(x)
+    n = rot.n
+    Minv = np.linalg.inv(rot.M)
+    A = np.zeros((2 * n, 2 * n))
+    A[:n, n:] = np.eye(n)
+    A[n:, :n] = -Minv @ (K - J)
+    A[n:, n:] = -Minv @ (rot.C + rot.W * rot.Gm + rot.CB)
+    lam = np.linalg.eigvals(A)
+    lam = lam[lam.imag > 0]
+    lam = lam[-lam.real / np.abs(lam) <= 0.5]
+    return x, lam[np.argsort(lam.imag)]
+
+
+def test_e_loaded_linearisation():
+    """(e) The Campbell diagram's operating point under a maneuver (pitch,
+    yaw, roll, custom; G = 5 at 2000 rad/s): rotord's operating point
+    (positions of every node, bearing loads) and its lowest eight roots
+    (frequency, damping ratio) against the independent loaded static
+    solve and eigenvalues (the tangents, K_B, C_B, the moments at the
+    disks' spin)."""
+    custom = {"omega": [2.0, -1.5, 15.0], "alpha": [500.0, -400.0, 300.0], "accel": [3.0, -20.0, 0.0]}
+    worst_x = worst_f = worst_l = 0.0
+    for att in ("pitch", "yaw", "roll", "custom"):
+        req = {"speed": 2000.0, "attitude": att, "G": 5.0}
+        if att == "custom":
+            req["maneuver"] = {"custom": custom}
+        rot = independent(req)
+        x, lam = loaded_linearisation(rot)
+        doc = rotor("run", "-", stdin=json.dumps(dict(req, analysis="campbell",
+                                                      linearisation="loaded",
+                                                      sweep={"values": [2000.0]})).encode())
+        op = doc["campbell"]["operating_points"][0]
+        scale = max(np.max(np.abs(x - rot.x0)), 1e-12)
+        for key, v in op["static"].items():
+            ix, iy = rot.node_xy(key)
+            worst_x = max(worst_x, abs(v["x"] - x[ix]) / scale, abs(v["y"] - x[iy]) / scale)
+        # the load on the shaft at the inner race: the balls' -F_b at the node
+        fc, _ = rot.conn_static(x)
+        W = -rot.fg.sum()
+        for b, v in op["bearing_loads"].items():
+            o = rot.ballname[b]
+            worst_f = max(worst_f, abs(v["x"] - fc[o]) / W, abs(v["y"] - fc[o + 1]) / W)
+        modes = doc["campbell"]["modes"]
+        f = np.array([m["freq"][0] for m in modes[:8]])
+        z = np.array([m["zeta"][0] for m in modes[:8]])
+        check(np.all(np.diff(f) >= 0), f)
+        want_f, want_z = lam.imag[:8], -lam.real[:8] / np.abs(lam[:8])
+        worst_l = max(worst_l, np.max(np.abs(f - want_f) / want_f),
+                      np.max(np.abs(z - want_z)))
+    print("(e) loaded linearisation, G = 5 at 2000 rad/s (pitch, yaw, roll, custom): positions "
+          "%.1e of the offset from rest, bearing loads %.1e of the weight, the eight lowest "
+          "roots %.1e" % (worst_x, worst_f, worst_l))
+    check(worst_x < 1e-8 and worst_f < 1e-9 and worst_l < 1e-8, (worst_x, worst_f, worst_l))
+
+
 TESTS = (test_elements_static_damping, test_a_ball_bearings_1500, test_b_paper_pitch_rub_2400,
          test_c_roll_rub, test_c_yaw_rub, test_d_custom_maneuver, test_d_clearance_opens,
-         test_d_counter_rotating_friction_stators, test_d_two_shafts_inter_shaft_ball_bearing)
+         test_d_counter_rotating_friction_stators, test_d_two_shafts_inter_shaft_ball_bearing,
+         test_e_loaded_linearisation)
 
 
 def main():

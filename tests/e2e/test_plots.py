@@ -69,6 +69,14 @@ THRESHOLDS = {"analysis": "campbell", "preset": "none",
                         "bearings": {"b1": dict(_XBRG, node=1), "b2": dict(_XBRG, node=5)},
                         "damping": {"alpha": 0, "beta": 0}, "g": 0},
               "sweep": {"from": 0, "to": 3000, "step": 100}}
+# linearised about the operating point in a pull-up on dampers; at G = 10
+# every speed fails (the rings reach their clearance)
+_SFD = {"R": 0.06477, "L": 0.02286, "c": 7.62e-5, "mu": 0.02797, "cavitation": "pi", "k": 2.5e7}
+LOADED = {"analysis": "campbell", "attitude": "pitch", "G": 5, "linearisation": "loaded",
+          "model": {"bearings": {"bearing1": {"ring": {"k": 0, "c": 0, "sfd": _SFD}},
+                                 "bearing2": {"ring": {"k": 0, "c": 0, "sfd": _SFD}}}},
+          "sweep": {"values": [500, 1500]}}
+LOADED_FAILED = dict(LOADED, G=10)
 UNBALANCE = {"analysis": "unbalance_response", "sweep": {"values": [300, 600, 900]},
              "output": {"nodes": ["disk1", "bearing1"]}}
 UNBALANCE_HEADER = ["line", "ratio", "node", "speed [rad/s]", "x_amp [m]", "x_phase [rad]",
@@ -157,6 +165,8 @@ def test_to_dataframe_equals_the_daemons_csv():
                          ("CAMPBELL", [None, "campbell_shapes", "campbell_support_shapes",
                                        "campbell_crossings"]),
                          ("THRESHOLDS", ["campbell_thresholds"]),
+                         ("LOADED", ["operating_points"]),
+                         ("LOADED_FAILED", ["operating_points", "failures"]),
                          ("REGIME_MAP", [None, "failures"]),
                          ("PERIODIC", [None, "poincare"]),
                          ("CONTINUATION", [None, "bifurcation_points", "multipliers"]),
@@ -195,6 +205,8 @@ def same_frame(a, text, what):
     for col in a.columns:
         x, y = a[col], b[col]
         if x.dtype.kind == "f" or y.dtype.kind == "f":
+            # a text column with every field empty reads back as NaN
+            x = x.replace("", np.nan) if x.dtype.kind == "O" else x
             check(np.array_equal(x.astype(float), y.astype(float), equal_nan=True), (what, col))
         else:
             check([("" if v is None or v != v else str(v)) for v in x]

@@ -73,6 +73,17 @@ INTERNAL = {"analysis": "campbell", "model": {"shaft": {"internal_damping": 2e-4
             "sweep": {"from": 1340, "to": 1370, "step": 10}}
 INTERNAL_RUN = {"analysis": "response", "speed": 1000, "solver": SOLVER,
                 "model": {"shaft": {"internal_damping": 2e-4}}}
+# linearised about the operating point in a pull-up on dampers: two speeds
+# with their operating points, and at G = 10 two that fail (the rings at
+# their clearance); the Campbell over a bearing table likewise (a system
+# per speed)
+_SFD = {"R": 0.06477, "L": 0.02286, "c": 7.62e-5, "mu": 0.02797, "cavitation": "pi", "k": 2.5e7}
+LOADED = {"analysis": "campbell", "attitude": "pitch", "G": 5, "linearisation": "loaded",
+          "model": {"bearings": {b: {"ring": {"k": 0, "c": 0, "sfd": _SFD}}
+                                 for b in ("bearing1", "bearing2")}},
+          "sweep": {"values": [500, 1500]}}
+LOADED_FAILED = dict(LOADED, G=10)
+LOADED_TABLE = dict(TABLE, attitude="yaw", G=3, linearisation="loaded")
 DIVERGE = {"analysis": "response", "speed": 2400, "rub": {"disk1": True, "disk2": True},
            "model": {"disks": {"disk1": {"rub": {"mu": 0.3}}}},
            "solver": {"transient_revs": 50, "record_revs": 16, "steps_per_rev": 64}}
@@ -187,6 +198,7 @@ def main():
     unb, tab, crit, frq = write(UNBALANCE), write(TABLE), write(CRITICAL), write(FREQUENCY)
     mar, con = write(MARGINS), write(CONICAL)
     inter, inrun = write(INTERNAL), write(INTERNAL_RUN)
+    loaded, lfail, ltab = write(LOADED), write(LOADED_FAILED), write(LOADED_TABLE)
     try:
         cli("rotor preset paper", ["preset", "paper"], 0)
         cli("rotor validate (good)", ["validate", req], 0)
@@ -210,9 +222,16 @@ def main():
         cli("rotor run Campbell with internal damping, its stability threshold",
             ["run", inter, "-o", os.devnull], 0)
         cli("rotor run response with internal damping", ["run", inrun, "-o", os.devnull], 0)
+        cli("rotor run Campbell about the operating point, dampers", ["run", loaded, "-o",
+                                                                      os.devnull], 0)
+        cli("rotor run Campbell about the operating point, every speed failing",
+            ["run", lfail, "-o", os.devnull], 0)
+        cli("rotor run Campbell about the operating point over a bearing table",
+            ["run", ltab, "--threads", "2", "-o", os.devnull], 0)
         daemon_session()
     finally:
-        for f in (req, bad, sweep, div, unb, tab, crit, frq, mar, con, inter, inrun):
+        for f in (req, bad, sweep, div, unb, tab, crit, frq, mar, con, inter, inrun, loaded,
+                  lfail, ltab):
             os.unlink(f)
     failed = results.count(False)
     print("%d passed, %d failed" % (len(results) - failed, failed))

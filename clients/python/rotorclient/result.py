@@ -48,7 +48,7 @@ TABLES = ("orbit", "spectrum", "peaks", "poincare", "rub", "bearings", "bifurcat
           "multipliers", "lyapunov", "unbalance_response", "unbalance_peaks",
           "campbell_shapes", "campbell_support_shapes", "campbell_crossings",
           "campbell_thresholds", "critical_speed_map",
-          "support_intersections", "frequency_response", "frequency_peaks")
+          "support_intersections", "frequency_response", "frequency_peaks", "operating_points")
 SWEEPS = ("bifurcation", "waterfall", "campbell", "regime_map", "unbalance_response",
           "critical_speed_map", "frequency_response")
 # the sections whose failures are failed sweep points (r.sweep)
@@ -385,6 +385,33 @@ class Result(dict):
                 for k, nd in enumerate(nodes)]
         return ["crossing", "speed [rad/s]", "whirl", "node", "z [m]", "x_re", "x_im", "y_re",
                 "y_im", "major", "whirl_index"], rows
+
+    def _rows_operating_points(self):
+        """linearisation "loaded": per speed and bearing its load, its shaft
+        node's position and its damper's eccentricity ratio (a failed
+        speed: one row with its speed only)."""
+        sec = ops = one = None
+        for name in ("campbell", "unbalance_response", "frequency_response"):
+            sec = self.get(name)
+            if isinstance(sec, dict):
+                ops, one = sec.get("operating_points"), sec.get("operating_point")
+                if isinstance(ops, list) or isinstance(one, dict):
+                    break
+        if not isinstance(ops, list) and not isinstance(one, dict):
+            return None
+        pairs = [(sec.get("speed"), one)] if not isinstance(ops, list) else \
+            list(zip(sec.get("speeds") or [], ops))
+        rows = []
+        for speed, op in pairs:
+            if not isinstance(op, dict):
+                rows.append((speed,) + (None,) * 6)
+                continue
+            st, sfd = op.get("static") or {}, op.get("sfd") or {}
+            for b, f in (op.get("bearing_loads") or {}).items():
+                rows.append((speed, b, f.get("x"), f.get("y"), (st.get(b) or {}).get("x"),
+                             (st.get(b) or {}).get("y"), (sfd.get(b) or {}).get("eps")))
+        return ["speed [rad/s]", "bearing", "load_x [N]", "load_y [N]", "x [m]", "y [m]",
+                "sfd_eps"], rows
 
     def _rows_campbell_thresholds(self):
         c = self.get("campbell")
