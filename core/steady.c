@@ -37,7 +37,11 @@
  *     smallest, exact for a linear iteration with up to 10 modes; taken
  *     when its residual is below 5% of the last difference and its step
  *     below 20 of them) and restarts the integrator from that state at
- *     the same time.  Once a rub has touched its stator in the run, only
+ *     the same time.  Where that fit fails and a ball bearing's ball pass
+ *     is no whole number of orders per section period, the steady section
+ *     sequence turns with the ball-pass phase psi instead of standing
+ *     still, and the fit is made again with the turning in it
+ *     (steady_rre_drift: the steady state at the latest section).  Once a rub has touched its stator in the run, only
  *     for period 1 and when every rub that has touched stayed in contact
  *     at every step of the window (full annular rub): the section map has
  *     a kink where a contact begins or ends, a run that moves free of its
@@ -71,10 +75,13 @@
 #define STEADY_P 10             /* RRE order: p + 2 samples */
 #define STEADY_EPS 2e-4         /* test 1's tolerance, relative to the node's p2p */
 #define STEADY_RECORD_EPS 8e-4  /* the record's (the label's tolerance is 1e-3) */
-#define STEADY_HIST (STEADY_QX * (STEADY_P + 2) + 2 * STEADY_QMAX + 8)
+#define STEADY_HIST (STEADY_QX * (STEADY_P + 2 + 2 * STEADY_DRIFT_MAX) + 2 * STEADY_QMAX + 8)
 #define STEADY_MAX_JUMPS 6
 #define STEADY_HOLD 4           /* sections test 1 must hold after an extrapolation */
 #define STEADY_TRIAL 64         /* sections an extrapolation has to help */
+#define STEADY_DRIFT_MAX 4      /* drift phases (ball-pass phases and harmonics) */
+#define STEADY_DRIFT_H 1        /* harmonics of each ball-pass phase */
+_Static_assert(STEADY_RRE_SAMPLES(0) == STEADY_P + 2, "the drift fit's samples");
 
 struct steady_protocol {
     int n, N;                /* DOF; section state size 2n */
@@ -105,6 +112,11 @@ struct steady_protocol {
     double dmin;             /* the smallest envelope of the q-difference since */
     double *X0, *pp0;
     long seen0, done0;
+    /* the ball-pass phases a section advances by (rad, folded to
+     * (-pi, pi]): the steady section sequence is a periodic function of
+     * them, not a fixed point (docs/model.md s9) */
+    int n_drift;
+    double drift[STEADY_DRIFT_MAX];
 };
 
 static double *sec_state(steady_protocol *s, long back)   /* back = 0: the latest */
@@ -129,6 +141,32 @@ void steady_free(steady_protocol *s)
     free(s);
 }
 
+/* The phases (-pi, pi] a section period turns each ball pass by, and
+ * their harmonics up to STEADY_DRIFT_H, each once (the two bearings of the
+ * paper preset share theirs); none for a ball pass of a whole number of
+ * orders per section. */
+static void drift_phases(steady_protocol *s, const rotor_system *sys, const rotor_run *run,
+                         long section_revs)
+{
+    rotor_forcing fo;
+    rotor_forcing_of(sys, run, &fo);
+    for (int k = 0; k < fo.n; k++) {
+        if (fo.f[k].kind != ROTOR_FORCING_BALL_PASS)
+            continue;
+        double a = fo.f[k].order * (double)section_revs, d = a - floor(a + 0.5);
+        if (fabs(d) < 1e-6)
+            continue;
+        for (int h = 1; h <= STEADY_DRIFT_H; h++) {
+            double ph = 2 * M_PI * h * d;
+            int seen = 0;
+            for (int j = 0; j < s->n_drift && !seen; j++)
+                seen = fabs(s->drift[j] - ph) < 1e-9 || fabs(s->drift[j] + ph) < 1e-9;
+            if (!seen && s->n_drift < STEADY_DRIFT_MAX)
+                s->drift[s->n_drift++] = ph;
+        }
+    }
+}
+
 steady_protocol *steady_create(const rotor_system *sys, const rotor_run *run, long section_revs)
 {
     steady_protocol *s = calloc(1, sizeof *s);
@@ -150,6 +188,7 @@ steady_protocol *steady_create(const rotor_system *sys, const rotor_run *run, lo
     }
     s->lo[0] = s->lo[1] = INFINITY;
     s->hi[0] = s->hi[1] = -INFINITY;
+    drift_phases(s, sys, run, section_revs);
     return s;
 }
 
@@ -264,6 +303,42 @@ static double qdiff(steady_protocol *s, long back, int q)
     return d;
 }
 
+/* Cholesky of the k x k SPD A in place (lower); -1 when not positive. */
+static int chol(double *A, int k)
+{
+    for (int j = 0; j < k; j++) {
+        double a = A[j * k + j];
+        for (int m = 0; m < j; m++)
+            a -= A[j * k + m] * A[j * k + m];
+        if (!(a > 0))
+            return -1;
+        a = sqrt(a);
+        A[j * k + j] = a;
+        for (int i = j + 1; i < k; i++) {
+            double b = A[i * k + j];
+            for (int m = 0; m < j; m++)
+                b -= A[i * k + m] * A[j * k + m];
+            A[i * k + j] = b / a;
+        }
+    }
+    return 0;
+}
+
+/* L L' x = b in place (L from chol). */
+static void chol_solve(const double *L, int k, double *x)
+{
+    for (int i = 0; i < k; i++) {
+        for (int m = 0; m < i; m++)
+            x[i] -= L[i * k + m] * x[m];
+        x[i] /= L[i * k + i];
+    }
+    for (int i = k - 1; i >= 0; i--) {
+        for (int m = i + 1; m < k; m++)
+            x[i] -= L[m * k + i] * x[m];
+        x[i] /= L[i * k + i];
+    }
+}
+
 /* RRE over the samples Y_i = section (p + 1 - i) q back, i = 0 .. p + 1:
  * U = [Y_1 - Y_0, ..., Y_{p+1} - Y_p], gamma = G^-1 1 / (1' G^-1 1) with
  * G = U'U (the smallest |U gamma| with sum gamma = 1), limit sum gamma_i
@@ -295,32 +370,10 @@ static int rre(steady_protocol *s, int q, double *out)
         G[i * P1 + i] += 1e-13 * tr;
         d[i] = 1;
     }
-    /* Cholesky of G, then G d = 1 */
-    for (int j = 0; j < P1; j++) {
-        double a = G[j * P1 + j];
-        for (int k = 0; k < j; k++)
-            a -= G[j * P1 + k] * G[j * P1 + k];
-        if (!(a > 0))
-            return -1;
-        a = sqrt(a);
-        G[j * P1 + j] = a;
-        for (int i = j + 1; i < P1; i++) {
-            double b = G[i * P1 + j];
-            for (int k = 0; k < j; k++)
-                b -= G[i * P1 + k] * G[j * P1 + k];
-            G[i * P1 + j] = b / a;
-        }
-    }
-    for (int i = 0; i < P1; i++) {
-        for (int k = 0; k < i; k++)
-            d[i] -= G[i * P1 + k] * d[k];
-        d[i] /= G[i * P1 + i];
-    }
-    for (int i = P1 - 1; i >= 0; i--) {
-        for (int k = i + 1; k < P1; k++)
-            d[i] -= G[k * P1 + i] * d[k];
-        d[i] /= G[i * P1 + i];
-    }
+    /* G d = 1 */
+    if (chol(G, P1) != 0)
+        return -1;
+    chol_solve(G, P1, d);
     double sum = 0, abs_sum = 0;
     for (int i = 0; i < P1; i++)
         sum += d[i];
@@ -345,6 +398,129 @@ static int rre(steady_protocol *s, int q, double *out)
         out[k] = x;
     }
     return res <= 0.05 * last ? 0 : -1;
+}
+
+int steady_rre_drift(const double *const *Y, int N, const double *psi, int m, double *out)
+{
+    enum { K = STEADY_P + 1, CMAX = 1 + 2 * STEADY_DRIFT_MAX };
+    if (m < 1 || m > STEADY_DRIFT_MAX)
+        return -1;
+    int D = 1 + 2 * m, nc = 1 + 2 * m;
+    /* g(E) = (E - 1) prod_j (E^2 - 2 cos psi_j E + 1), g[a] the coefficient of E^a */
+    double g[CMAX + 1] = {-1, 1};
+    for (int j = 0; j < m; j++) {
+        double c = -2 * cos(psi[j]), h[CMAX + 1] = {0};
+        for (int a = 0; a <= 1 + 2 * j; a++) {
+            h[a] += g[a];
+            h[a + 1] += c * g[a];
+            h[a + 2] += g[a];
+        }
+        memcpy(g, h, sizeof g);
+    }
+    double *W = malloc(sizeof(double) * (size_t)K * (size_t)N);
+    if (!W)
+        return -1;
+    for (int i = 0; i < K; i++)
+        for (int k = 0; k < N; k++) {
+            double w = 0;
+            for (int a = 0; a <= D; a++)
+                w += g[a] * Y[i + a][k];
+            W[(size_t)i * N + k] = w;
+        }
+    double G[K * K], Z[K * CMAX], A[CMAX * K], b[CMAX], M[CMAX * CMAX], y[CMAX], d[K];
+    int st = -1;
+    double tr = 0;
+    for (int i = 0; i < K; i++)
+        for (int j = 0; j <= i; j++) {
+            double acc = 0;
+            for (int k = 0; k < N; k++)
+                acc += W[(size_t)i * N + k] * W[(size_t)j * N + k];
+            G[i * K + j] = G[j * K + i] = acc;
+        }
+    for (int i = 0; i < K; i++)
+        tr += G[i * K + i];
+    if (!(tr > 0))
+        goto done;
+    for (int i = 0; i < K; i++)   /* the relative ridge of rre */
+        G[i * K + i] += 1e-13 * tr;
+    if (chol(G, K) != 0)
+        goto done;
+    /* the constraints A gamma = b: the steady part of sum gamma_i Y_{i+D}
+     * is its value at the latest sample, Y_{K-1+D} */
+    for (int i = 0; i < K; i++) {
+        A[i] = 1;
+        for (int j = 0; j < m; j++) {
+            A[(1 + 2 * j) * K + i] = cos(psi[j] * i);
+            A[(2 + 2 * j) * K + i] = sin(psi[j] * i);
+        }
+    }
+    b[0] = 1;
+    for (int j = 0; j < m; j++) {
+        b[1 + 2 * j] = cos(psi[j] * (K - 1));
+        b[2 + 2 * j] = sin(psi[j] * (K - 1));
+    }
+    /* gamma = G^-1 A' (A G^-1 A')^-1 b */
+    for (int c = 0; c < nc; c++) {
+        double col[K];
+        for (int i = 0; i < K; i++)
+            col[i] = A[c * K + i];
+        chol_solve(G, K, col);
+        for (int i = 0; i < K; i++)
+            Z[i * nc + c] = col[i];
+    }
+    double mt = 0;
+    for (int r = 0; r < nc; r++)
+        for (int c = 0; c < nc; c++) {
+            double acc = 0;
+            for (int i = 0; i < K; i++)
+                acc += A[r * K + i] * Z[i * nc + c];
+            M[r * nc + c] = acc;
+        }
+    for (int r = 0; r < nc; r++)
+        mt += M[r * nc + r];
+    for (int r = 0; r < nc; r++)
+        M[r * nc + r] += 1e-13 * mt;
+    if (chol(M, nc) != 0)
+        goto done;
+    memcpy(y, b, sizeof(double) * (size_t)nc);
+    chol_solve(M, nc, y);
+    double abs_sum = 0;
+    for (int i = 0; i < K; i++) {
+        d[i] = 0;
+        for (int c = 0; c < nc; c++)
+            d[i] += Z[i * nc + c] * y[c];
+        abs_sum += fabs(d[i]);
+    }
+    if (abs_sum > 50)
+        goto done;
+    double res = 0, last = 0;
+    for (int k = 0; k < N; k++) {
+        double r = 0, x = 0;
+        for (int i = 0; i < K; i++) {
+            r += d[i] * W[(size_t)i * N + k];
+            x += d[i] * Y[i + D][k];
+        }
+        res = fmax(res, fabs(r));
+        last = fmax(last, fabs(W[(size_t)(K - 1) * N + k]));
+        out[k] = x;
+    }
+    st = res <= 0.05 * last ? 0 : -1;
+done:
+    free(W);
+    return st;
+}
+
+/* steady_rre_drift on the q-subsampled sections, the phases q drift_j. */
+static int rre_drift(steady_protocol *s, int q, double *out)
+{
+    int m = s->n_drift, S = STEADY_P + 2 + 2 * m;
+    const double *Y[STEADY_P + 2 + 2 * STEADY_DRIFT_MAX];
+    double psi[STEADY_DRIFT_MAX];
+    for (int i = 0; i < S; i++)
+        Y[i] = sec_state(s, (long)(S - 1 - i) * q);
+    for (int j = 0; j < m; j++)
+        psi[j] = q * s->drift[j];
+    return steady_rre_drift(Y, s->N, psi, m, out);
 }
 
 /* Are the q-differences shrinking over the window of p + 2 q-subsampled
@@ -455,7 +631,11 @@ steady_action steady_transient(steady_protocol *s, const rotor_integrator *it, d
         if (!(dq * pow(mu, (double)(s->cap_sections - s->done_sections) / q) <=
               STEADY_EPS * sec_p2p(s, 0)))
             continue;
-        if (rre(s, q, x_out) != 0)
+        int rr = rre(s, q, x_out);
+        if (rr != 0 && s->n_drift > 0 && s->seen >= (long)(STEADY_P + 2 + 2 * s->n_drift) * q + 1 &&
+            !(s->touched && s->in_contact < (long)(STEADY_P + 2 + 2 * s->n_drift) * q + 1))
+            rr = rre_drift(s, q, x_out);
+        if (rr != 0)
             break;
         /* a modest step from where the sequence stands */
         const double *last = sec_state(s, 0);

@@ -990,6 +990,87 @@ static void test_auto_protocol_rubbing_chaos_is_the_fixed_run(void **state)
     }
 }
 
+/* The drift-aware extrapolation (docs/model.md s9) on a synthetic
+ * sequence: a steady part that turns with the ball-pass phase, a + Re(B
+ * e^{i psi n}) with psi = 2 pi 0.0125 (the paper's bearings), plus five
+ * decaying modes (three complex pairs and a real one, 0.6..0.9 a sample:
+ * the fit's 11 coefficients less its 3 constraints annihilate up to 8), on
+ * 12 values.  The fit returns the steady part at the latest sample to 2e-6
+ * of the transient there (its ridge; the protocol needs 2e-4); told
+ * another phase, it misses by 2e-2. */
+static void test_rre_drift_recovers_the_turning_steady_state(void **state)
+{
+    (void)state;
+    enum { N = 12, S = STEADY_RRE_SAMPLES(1), MODES = 4 };
+    const double psi = 2 * M_PI * 0.0125;
+    const double complex mu[MODES] = {0.9 * cexp(0.7 * I), 0.8 * cexp(2.0 * I),
+                                      0.6 * cexp(2.8 * I), 0.7};
+    /* fixed pseudo-random mode shapes (each complex mode is a real pair) */
+    double complex v[MODES][N];
+    unsigned long long rng = 12345;
+    for (int j = 0; j < MODES; j++)
+        for (int k = 0; k < N; k++) {
+            double u[2];
+            for (int c = 0; c < 2; c++) {
+                rng = rng * 6364136223846793005ULL + 1442695040888963407ULL;
+                u[c] = (double)(rng >> 11) / 9007199254740992.0 - 0.5;
+            }
+            v[j][k] = 6 * (u[0] + I * u[1]);
+        }
+    double Ybuf[S][N], want[N], out[N];
+    const double *Y[S];
+    for (int n = 0; n < S; n++) {
+        for (int k = 0; k < N; k++) {
+            double complex B = (1 + 0.3 * k) * cexp(I * 0.5 * k);
+            double steady = 2.0 - 0.4 * k + creal(B * cexp(I * psi * n)), tr = 0;
+            for (int j = 0; j < MODES; j++)
+                tr += creal(v[j][k] * cpow(mu[j], n));
+            Ybuf[n][k] = steady + tr;
+            if (n == S - 1)
+                want[k] = steady;
+        }
+        Y[n] = Ybuf[n];
+    }
+    assert_int_equal(steady_rre_drift(Y, N, &psi, 1, out), 0);
+    double err = 0, miss = 0, wrong = 0;
+    for (int k = 0; k < N; k++) {
+        err = fmax(err, fabs(out[k] - want[k]));
+        miss = fmax(miss, fabs(Ybuf[S - 1][k] - want[k]));
+    }
+    double psi2 = 2 * psi, out2[N];
+    if (steady_rre_drift(Y, N, &psi2, 1, out2) == 0)
+        for (int k = 0; k < N; k++)
+            wrong = fmax(wrong, fabs(out2[k] - want[k]));
+    else
+        wrong = INFINITY;   /* refused: as good as missing */
+    print_message("measured: the steady part at the latest sample to %.1e (the sample itself is "
+                  "%.2f off); told the phase 2 psi, %.1e\n", err, miss, wrong);
+    assert_true(err <= 1e-5 * miss);
+    assert_true(wrong >= 1e-3 * miss);
+}
+
+/* The paper rotor without rub at 2100 rad/s: its bearings' ball pass
+ * (5.0125 of the speed) moves the steady section by 0.0125 of a ball
+ * spacing a revolution, so the plain extrapolation's second fit fails and
+ * the transient ran 133 revolutions; the drift-aware fit takes the second
+ * step, and the label and p2p are the fixed protocol's. */
+static void test_auto_protocol_fits_the_ball_pass_drift(void **state)
+{
+    (void)state;
+    rotor_sweep *a, *f;
+    rotor_point_result *ra = paper_point(0, 2100, ROTOR_TRANSIENT_AUTO, &a);
+    rotor_point_result *rf = paper_point(0, 2100, ROTOR_TRANSIENT_FIXED, &f);
+    double rel = fabs(ra->p2p - rf->p2p) / rf->p2p;
+    print_message("measured: auto %ld + %ld revolutions (%d extrapolations); p2p %.1e from the "
+                  "fixed protocol's\n", ra->transient_revs, ra->record_revs, ra->steady_jumps, rel);
+    assert_int_equal(ra->regime, rf->regime);
+    assert_true(ra->steady_jumps >= 2);
+    assert_true(ra->transient_revs <= 60);
+    assert_true(rel <= 2e-3);
+    rotor_sweep_free(a);
+    rotor_sweep_free(f);
+}
+
 /* An extrapolation that did not converge is undone: the paper case
  * without rub at 690 rad/s takes two, the second does not hold, and the
  * run goes back to the first.  From there it is the fixed protocol's run,
@@ -1093,6 +1174,8 @@ int main(void)
         cmocka_unit_test(test_auto_protocol_period_2_record),
         cmocka_unit_test(test_auto_protocol_chaotic_is_the_fixed_run),
         cmocka_unit_test(test_auto_protocol_undoes_an_extrapolation),
+        cmocka_unit_test(test_rre_drift_recovers_the_turning_steady_state),
+        cmocka_unit_test(test_auto_protocol_fits_the_ball_pass_drift),
         cmocka_unit_test(test_auto_protocol_full_rub_extrapolates),
         cmocka_unit_test(test_auto_protocol_rubbing_chaos_is_the_fixed_run),
         cmocka_unit_test(test_integrator_snapshot_repeats_bitwise),
