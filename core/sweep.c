@@ -350,8 +350,8 @@ rotor_status sweep_campbell_at(const rotor_sweep *sw, double speed, rotor_campbe
     rotor_status st = point_at(sw, speed, NULL, &p, &own, &sys, err);
     if (st == ROTOR_OK)
         st = rotor_campbell_point(sys, p.run.speed, &p.run.maneuver, p.run.linearise,
-                                  sw->cfg.max_modes,
-                                  campbell_max_zeta(sw), modes, vecs, n_modes, err);
+                                  sw->cfg.max_modes, campbell_max_zeta(sw), modes, vecs, n_modes,
+                                  err);
     rotor_system_free(own);
     return st;
 }
@@ -432,8 +432,7 @@ static rotor_status rest_point(const rotor_sweep *sw, const rotor_point *p, roto
                                                         "out of memory");
     if (st == ROTOR_OK)
         st = rotor_campbell_point(sys, 0, &p->run.maneuver, ROTOR_LINEARISE_REST, mm,
-                                  campbell_max_zeta(sw), modes,
-                                  NULL, &nm, err);
+                                  campbell_max_zeta(sw), modes, NULL, &nm, err);
     for (int k = 0; st == ROTOR_OK && k < nm; k++) {
         double f = modes[k].freq;
         if (r->n_critical > 0 && f <= r->critical[r->n_critical - 1].speed * (1 + 1e-7))
