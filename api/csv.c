@@ -654,7 +654,7 @@ static table_status table_operating_points(FILE *f, const json_t *doc)
         ops = array_member(sec, "operating_points");
         one = json_object_get(sec, "operating_point");
     }
-    if (!ops && !json_is_object(one))
+    if (!ops && !one)   /* one may be null: the frequency response's failed */
         return TABLE_ABSENT;
     if (!f)
         return TABLE_OK;

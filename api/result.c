@@ -1132,9 +1132,6 @@ static json_t *threshold_list(builder *b, const rotor_campbell *c)
     return arr;
 }
 
-/* Campbell: core tracks the branches across speeds (rotor_campbell_track:
- * eigenvector MAC), labels them and finds the 1x crossings and the
- * stability thresholds. */
 /* With linearisation "loaded" (docs/model.md s6): the state each sweep
  * point linearised about, into o: "operating_points", one entry per speed
  * of the sweep ({speed, static, bearing_loads, sfd}, null where the point
@@ -1171,6 +1168,9 @@ static void operating_points(builder *b, json_t *o, const api_job *job, const ch
     free(op.x);
 }
 
+/* Campbell: core tracks the branches across speeds (rotor_campbell_track:
+ * eigenvector MAC), labels them and finds the 1x crossings and the
+ * stability thresholds. */
 static void campbell_section(builder *b, json_t *doc, const api_job *job, json_t *failures)
 {
     const rotor_sweep *sw = job->sweep;

@@ -390,17 +390,19 @@ class Result(dict):
         """linearisation "loaded": per speed and bearing its load, its shaft
         node's position and its damper's eccentricity ratio (a failed
         speed: one row with its speed only)."""
-        sec = ops = one = None
+        sec = ops = None
         for name in ("campbell", "unbalance_response", "frequency_response"):
             sec = self.get(name)
-            if isinstance(sec, dict):
-                ops, one = sec.get("operating_points"), sec.get("operating_point")
-                if isinstance(ops, list) or isinstance(one, dict):
-                    break
-        if not isinstance(ops, list) and not isinstance(one, dict):
+            if isinstance(sec, dict) and (isinstance(sec.get("operating_points"), list) or
+                                          "operating_point" in sec):
+                ops = sec.get("operating_points")
+                break
+        else:
             return None
+        one = sec.get("operating_point")
+        speeds = sec.get("speeds") if isinstance(sec.get("speeds"), list) else []
         pairs = [(sec.get("speed"), one)] if not isinstance(ops, list) else \
-            list(zip(sec.get("speeds") or [], ops))
+            [(speeds[i] if i < len(speeds) else None, op) for i, op in enumerate(ops)]
         rows = []
         for speed, op in pairs:
             if not isinstance(op, dict):
