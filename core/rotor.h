@@ -376,6 +376,7 @@ typedef enum rotor_linearise {
     ROTOR_LINEARISE_LOADED
 } rotor_linearise;
 
+/* Per bearing of the model; the slots past them are zero. */
 typedef struct rotor_operating_point {
     double *x;                               /* the state (dof), the caller's array */
     double load[ROTOR_MAX_BEARINGS][2];      /* each bearing's force on the shaft at its

@@ -41,7 +41,8 @@
  *     is no whole number of orders per section period, the steady section
  *     sequence turns with the ball-pass phase psi instead of standing
  *     still, and the fit is made again with the turning in it
- *     (steady_rre_drift: the steady state at the latest section).  Once a rub has touched its stator in the run, only
+ *     (steady_rre_drift: the steady state at the latest section).  Once a
+ *     rub has touched its stator in the run, only
  *     for period 1 and when every rub that has touched stayed in contact
  *     at every step of the window (full annular rub): the section map has
  *     a kink where a contact begins or ends, a run that moves free of its

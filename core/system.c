@@ -527,10 +527,20 @@ done:
     return st;
 }
 
+/* Every bearing slot of op zero (the model's bearings are filled after). */
+static void op_clear(rotor_operating_point *op)
+{
+    memset(op->load, 0, sizeof op->load);
+    memset(op->tangent, 0, sizeof op->tangent);
+    memset(op->sfd, 0, sizeof op->sfd);
+    memset(op->sfd_eps, 0, sizeof op->sfd_eps);
+    memset(op->sfd_C, 0, sizeof op->sfd_C);
+}
+
 void rotor_system_rest_point(const rotor_system *s, rotor_operating_point *op)
 {
     memcpy(op->x, s->x_static, (size_t)s->n * sizeof *op->x);
-    memset(op->tangent, 0, sizeof op->tangent);
+    op_clear(op);
     for (int b = 0; b < s->model.n_bearings; b++) {
         rotor_system_bearing_static_load(s, b, op->load[b]);
         if (s->model.bearings[b].type == ROTOR_BEARING_BALL)
@@ -565,8 +575,7 @@ rotor_status rotor_operating_point_at(const rotor_system *s, const rotor_maneuve
     static_problem pb = {.K = K, .f = f, .where = "rotor_operating_point_at"};
     if ((st = static_newton(s, &pb, sc, op->x, err)) != ROTOR_OK)
         goto done;
-    memset(op->tangent, 0, sizeof op->tangent);
-    memset(op->load, 0, sizeof op->load);
+    op_clear(op);
     static_bearings(s, sc, op->x, op->tangent, op->load);
     for (int b = 0; b < s->model.n_bearings; b++) {
         op->sfd[b] = conn_sfd_at(s, b, op->x, &op->sfd_eps[b], op->sfd_C[b]) == 0;

@@ -635,7 +635,7 @@ static void test_sfd_linearised_at_operating_point(void **state)
     op.x = dense_alloc(n, 1);
     rotor_error err;
     assert_int_equal(rotor_operating_point_at(s, &run.maneuver, 1000, &op, &err), ROTOR_OK);
-    assert_true(op.sfd[0] && op.sfd[1] && !op.sfd[2]);
+    assert_true(op.sfd[0] && op.sfd[1] && !op.sfd[2]);   /* the slots past the model's: none */
     double coef = coef_of(SFD_MU, SFD_R, SFD_L, SFD_C);
     double zx = op.x[r] - s->sfd_centre[0][0], zy = op.x[r + 1] - s->sfd_centre[0][1];
     double rr = hypot(zx, zy), eps = rr / SFD_C;
