@@ -141,12 +141,14 @@ int api_campbell_refine_evals(const api_request *req)
 
 /* An unbalance or frequency response's peaks are refined after the sweep,
  * in one piece that cannot be cancelled: one linear solve per trial value
- * (a system build too where the model changes with the speed; a frequency
- * response's speed stays). */
+ * (with its operating point and, where the model changes with the speed,
+ * a system build; a frequency response's speed stays, so its trials reuse
+ * the sweep's). */
 static double peak_solve_s(const api_request *req, double dof)
 {
-    return CAMPBELL_S_BASE + UNBALANCE_S_PER_DOF3 * dof * dof * dof + operating_s(req, dof) +
-           (req->analysis == ROTOR_ANALYSIS_UNBALANCE ? trial_build_s(req, dof) : 0);
+    int unb = req->analysis == ROTOR_ANALYSIS_UNBALANCE;
+    return CAMPBELL_S_BASE + UNBALANCE_S_PER_DOF3 * dof * dof * dof +
+           (unb ? operating_s(req, dof) + trial_build_s(req, dof) : 0);
 }
 
 int api_peak_solves(const api_request *req)
@@ -292,14 +294,15 @@ void api_budget_estimate(const api_request *req, api_budget *out)
         break;
     }
     case ROTOR_ANALYSIS_FREQUENCY_RESPONSE: {
-        /* one solve per frequency, the system linearised at the run speed;
-         * the peaks' solves (x and y of each node) as an unbalance
-         * response's */
-        double per_point = CAMPBELL_S_BASE + UNBALANCE_S_PER_DOF3 * dof * dof * dof +
-                           operating_s(req, dof);
+        /* one solve per frequency, the system linearised at the run speed
+         * (its operating point solved once, with the system); the peaks'
+         * solves (x and y of each node) as an unbalance response's */
+        double per_point = CAMPBELL_S_BASE + UNBALANCE_S_PER_DOF3 * dof * dof * dof;
         double peaks = min2(api_peak_solves(req), 2.0 * req->n_out * PEAK_SOLVES_PER_CURVE) *
                        peak_solve_s(req, dof);
-        out->cpu_s = build_s + points * per_point + peaks + operating_s(req, dof);
+        double setup = build_s + operating_s(req, dof);
+        out->cpu_s = setup + points * per_point + peaks;
+        out->uncancellable_s = setup;
         if (per_point > out->uncancellable_s)
             out->uncancellable_s = per_point;
         if (peaks > out->uncancellable_s)

@@ -257,9 +257,12 @@ double system_disk_ratio(const rotor_system *sys, int d);
 
 /* A frequency response point: the phasors of the output nodes (x, y) to
  * a unit force at run->input_dof at frequency run->excitation, the system
- * linearised at run->speed (one line, r->phasors). */
+ * linearised at run->speed about op (NULL: the static equilibrium at rest;
+ * the sweep solves a loaded one once for all its frequencies), one line,
+ * r->phasors. */
 rotor_status frequency_point(const rotor_system *sys, const rotor_run *run,
-                             rotor_point_result *r, rotor_error *err);
+                             const rotor_operating_point *op, rotor_point_result *r,
+                             rotor_error *err);
 /* One speed of an unbalance-response sweep: the phasors of run's output
  * nodes for every excitation line (rotor_unbalance_ratios) into r (its
  * phasors allocated here, freed with the result). */
@@ -271,8 +274,9 @@ rotor_status unbalance_point(const rotor_system *sys, const rotor_run *run,
 rotor_status unbalance_phasor(const rotor_system *sys, const rotor_run *run, double ratio,
                               int node, double ph[4], rotor_error *err);
 /* frequency_point's phasors at output node `node` only. */
-rotor_status frequency_phasor(const rotor_system *sys, const rotor_run *run, int node,
-                              double ph[4], rotor_error *err);
+rotor_status frequency_phasor(const rotor_system *sys, const rotor_run *run,
+                              const rotor_operating_point *op, int node, double ph[4],
+                              rotor_error *err);
 /* One more value of an unbalance-response or frequency-response sweep (not
  * one of its values): output node `node`'s phasors on line `line` (0 for a
  * frequency response); what rotor_sweep_peaks refines a peak with. */

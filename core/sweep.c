@@ -24,6 +24,14 @@ struct rotor_sweep {
     double **x_end, **v_end;     /* continuation states per cell */
     double *angle_end;
     double *speeds;              /* critical map: each point's Campbell speeds */
+    /* a frequency response's frequencies all run at its one speed, on the
+     * base system (its model at that speed) and, with linearisation
+     * loaded, about the operating point there, solved once: frf_op, or
+     * its failure, every frequency's */
+    int frf_loaded;
+    rotor_operating_point frf_op;
+    rotor_status frf_status;
+    rotor_error frf_err;
 };
 
 static void result_free(rotor_point_result *r)
@@ -58,8 +66,24 @@ void rotor_sweep_free(rotor_sweep *sw)
     free(sw->values);
     free(sw->values_y);
     free(sw->speeds);
+    free(sw->frf_op.x);
     rotor_system_free(sw->base_sys);
     free(sw);
+}
+
+/* The frequency response's operating point (struct rotor_sweep).  Fails
+ * only on allocation; a failed operating point is kept as each
+ * frequency's failure. */
+static rotor_status frf_prepare(rotor_sweep *sw, rotor_error *err)
+{
+    if (sw->base.run.linearise != ROTOR_LINEARISE_LOADED)
+        return ROTOR_OK;
+    if (!(sw->frf_op.x = dense_alloc(sw->base_sys->n, 1)))
+        return rotor_fail(err, ROTOR_ENOMEM, "rotor_sweep_create", "out of memory");
+    sw->frf_loaded = 1;
+    sw->frf_status = rotor_operating_point_at(sw->base_sys, &sw->base.run.maneuver,
+                                              sw->base.run.speed, &sw->frf_op, &sw->frf_err);
+    return ROTOR_OK;
 }
 
 static rotor_status sweep_make(const rotor_sweep_config *cfg, const rotor_point *base,
@@ -128,7 +152,13 @@ static rotor_status sweep_make(const rotor_sweep_config *cfg, const rotor_point 
             goto fail;
         }
     }
-    if ((st = rotor_system_create(&base->model, &sw->base_sys, err)) != ROTOR_OK)
+    /* a frequency response's every point is at its one speed */
+    int frf = cfg->analysis == ROTOR_ANALYSIS_FREQUENCY_RESPONSE;
+    if (frf)
+        rotor_model_at_speed(&sw->base.model, sw->base.run.speed);
+    if ((st = rotor_system_create(&sw->base.model, &sw->base_sys, err)) != ROTOR_OK)
+        goto fail;
+    if (frf && (st = frf_prepare(sw, err)) != ROTOR_OK)
         goto fail;
     int dof = cfg->dof;
     if (cfg->analysis != ROTOR_ANALYSIS_CAMPBELL && cfg->analysis != ROTOR_ANALYSIS_UNBALANCE &&
@@ -371,6 +401,20 @@ rotor_status sweep_campbell_roots_at(const rotor_sweep *sw, double speed, double
     return st;
 }
 
+/* What a frequency response is linearised about: NULL (the rest) or its
+ * one operating point; frf_linearised: that point's failure, if it failed. */
+static const rotor_operating_point *frf_op(const rotor_sweep *sw)
+{
+    return sw->frf_loaded ? &sw->frf_op : NULL;
+}
+
+static rotor_status frf_linearised(const rotor_sweep *sw, rotor_error *err)
+{
+    if (sw->frf_status != ROTOR_OK && err)
+        *err = sw->frf_err;
+    return sw->frf_status;
+}
+
 rotor_status sweep_phasor_at(const rotor_sweep *sw, double value, int line, int node,
                              double ph[4], rotor_error *err)
 {
@@ -384,8 +428,10 @@ rotor_status sweep_phasor_at(const rotor_sweep *sw, double value, int line, int 
         st = rotor_fail(err, ROTOR_EINVAL, "sweep_phasor_at", "no line %d", line);
     if (st == ROTOR_OK && (node < 0 || node >= p.run.n_out))
         st = rotor_fail(err, ROTOR_EINVAL, "sweep_phasor_at", "no output node %d", node);
+    if (st == ROTOR_OK && frf)
+        st = frf_linearised(sw, err);
     if (st == ROTOR_OK)
-        st = frf ? frequency_phasor(sys, &p.run, node, ph, err)
+        st = frf ? frequency_phasor(sys, &p.run, frf_op(sw), node, ph, err)
                  : unbalance_phasor(sys, &p.run, ratios[line], node, ph, err);
     rotor_system_free(own);
     return st;
@@ -396,6 +442,13 @@ rotor_status rotor_sweep_operating_point(const rotor_sweep *sw, int i, rotor_ope
 {
     if (i < 0 || i >= sw->nx || sw->ny > 0)
         return rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_operating_point", "no point %d", i);
+    if (sw->frf_loaded) {
+        memcpy(op->x, sw->frf_op.x, (size_t)sw->base_sys->n * sizeof *op->x);
+        double *x = op->x;
+        *op = sw->frf_op;
+        op->x = x;
+        return frf_linearised(sw, err);
+    }
     rotor_point p;
     rotor_system *own;
     const rotor_system *sys;
@@ -673,8 +726,8 @@ static rotor_status run_cell(rotor_sweep *sw, int i, const volatile int *cancel,
         } else if (sw->cfg.analysis == ROTOR_ANALYSIS_UNBALANCE) {
             st = unbalance_point(sys, &p.run, r, &perr);
         } else if (sw->cfg.analysis == ROTOR_ANALYSIS_FREQUENCY_RESPONSE) {
-            st = frequency_point(sys, &p.run, r, &perr);
-
+            if ((st = frf_linearised(sw, &perr)) == ROTOR_OK)
+                st = frequency_point(sys, &p.run, frf_op(sw), r, &perr);
         } else {
             st = run_time_point(sw, i, sys, &p, r, cancel, &perr);
         }

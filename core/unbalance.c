@@ -83,8 +83,8 @@ static void work_free(unbalance_work *w)
     free(w->ipiv);
 }
 
-static rotor_status work_make(const rotor_system *sys, const rotor_maneuver *mv,
-                              rotor_linearise at, double W, unbalance_work *w, rotor_error *err)
+/* The solve's arrays of one speed (the caller frees w). */
+static rotor_status work_alloc(const rotor_system *sys, unbalance_work *w, rotor_error *err)
 {
     int n = sys->n;
     w->K = dense_alloc(n, n);
@@ -92,9 +92,17 @@ static rotor_status work_make(const rotor_system *sys, const rotor_maneuver *mv,
     w->A = malloc((size_t)n * n * sizeof *w->A);
     w->F = malloc((size_t)n * sizeof *w->F);
     w->ipiv = malloc((size_t)n * sizeof *w->ipiv);
-    if (!w->K || !w->D || !w->A || !w->F || !w->ipiv)   /* the caller frees w */
+    if (!w->K || !w->D || !w->A || !w->F || !w->ipiv)
         return rotor_fail(err, ROTOR_ENOMEM, "rotor_unbalance_response", "out of memory");
-    return system_linearised_at(sys, mv, W, at, w->K, w->D, err);
+    return ROTOR_OK;
+}
+
+/* ... and K and D linearised at speed W about what `at` asks for. */
+static rotor_status work_make(const rotor_system *sys, const rotor_maneuver *mv,
+                              rotor_linearise at, double W, unbalance_work *w, rotor_error *err)
+{
+    rotor_status st = work_alloc(sys, w, err);
+    return st == ROTOR_OK ? system_linearised_at(sys, mv, W, at, w->K, w->D, err) : st;
 }
 
 rotor_status rotor_unbalance_response(const rotor_system *sys, const rotor_maneuver *mv,
@@ -147,17 +155,20 @@ done:
 }
 
 /* H of (K - w^2 M + i w D) H = e_in into wk->F, K and D linearised at the
- * run speed, w = run->excitation (wk made here; the caller frees it). */
+ * run speed about op (NULL: the rest), w = run->excitation (wk made here;
+ * the caller frees it). */
 static rotor_status frequency_solve(const rotor_system *sys, const rotor_run *run,
-                                    unbalance_work *wk, rotor_error *err)
+                                    const rotor_operating_point *op, unbalance_work *wk,
+                                    rotor_error *err)
 {
     int n = sys->n, in = run->input_dof;
     double w = run->excitation;
     if (in < 0 || in >= n)
         return rotor_fail(err, ROTOR_EINVAL, "frequency_point", "no input DOF %d", in);
-    rotor_status st = work_make(sys, &run->maneuver, run->linearise, run->speed, wk, err);
+    rotor_status st = work_alloc(sys, wk, err);
     if (st != ROTOR_OK)
         return st;
+    system_linearised(sys, &run->maneuver, run->speed, op, wk->K, wk->D);
     for (int i = 0; i < n * n; i++)
         wk->A[i] = (wk->K[i] - w * w * sys->M[i]) + I * (w * wk->D[i]);
     for (int i = 0; i < n; i++)
@@ -177,7 +188,8 @@ static void frequency_out(const unbalance_work *wk, int o, double *ph)
 }
 
 rotor_status frequency_point(const rotor_system *sys, const rotor_run *run,
-                             rotor_point_result *r, rotor_error *err)
+                             const rotor_operating_point *op, rotor_point_result *r,
+                             rotor_error *err)
 {
     int nn = run->n_out;
     r->n_lines = 1;
@@ -187,18 +199,19 @@ rotor_status frequency_point(const rotor_system *sys, const rotor_run *run,
     if (!r->phasors)
         return rotor_fail(err, ROTOR_ENOMEM, "frequency_point", "out of memory");
     unbalance_work wk = {0};
-    rotor_status st = frequency_solve(sys, run, &wk, err);
+    rotor_status st = frequency_solve(sys, run, op, &wk, err);
     for (int k = 0; k < nn && st == ROTOR_OK; k++)
         frequency_out(&wk, run->out_dof[k], r->phasors + 4 * (size_t)k);
     work_free(&wk);
     return st;
 }
 
-rotor_status frequency_phasor(const rotor_system *sys, const rotor_run *run, int node,
-                              double ph[4], rotor_error *err)
+rotor_status frequency_phasor(const rotor_system *sys, const rotor_run *run,
+                              const rotor_operating_point *op, int node, double ph[4],
+                              rotor_error *err)
 {
     unbalance_work wk = {0};
-    rotor_status st = frequency_solve(sys, run, &wk, err);
+    rotor_status st = frequency_solve(sys, run, op, &wk, err);
     if (st == ROTOR_OK)
         frequency_out(&wk, run->out_dof[node], ph);
     work_free(&wk);

@@ -10,7 +10,8 @@ Checked through build/rotor run:
 - superposition against the unbalance response (another code path, its own
   force builder): the paper rotor's unbalance phasors at W are
   sum m e W^2 e^{i phi} (H_x - i H_y) of the frequency responses at speed W
-  and frequency W to forces at each unbalanced disk; on the twin-spool rig
+  and frequency W to forces at each unbalanced disk, linearised about the
+  rest and about the operating point in a pull-up; on the twin-spool rig
   each excitation line (1x, 1.3x) at its own frequency;
 - reciprocity (Maxwell-Betti): at rest the transfer from disk1.x to
   disk2.y equals the one from disk2.y to disk1.x; spinning, the gyroscopic
@@ -158,10 +159,13 @@ def test_peaks_refined_on_the_receptance_they_report():
     check(count >= 4 and worst <= 1e-11, (count, worst))
 
 
-def test_superposition_is_the_unbalance_response():
-    W = 1500.0
-    ub = rotor_result({"analysis": "unbalance_response", "sweep": {"values": [W]},
-                       "output": {"nodes": ["disk1", "disk2"]}})
+def superposition(W, extra):
+    """The paper rotor's unbalance phasors at W at disk1 and disk2 (want)
+    and the sum of frequency responses at speed W and frequency W to forces
+    at its unbalanced disks (got), both with the request members extra."""
+    nodes = {"output": {"nodes": ["disk1", "disk2"]}}
+    ub = rotor_result(dict({"analysis": "unbalance_response", "sweep": {"values": [W]}},
+                           **nodes, **extra))
     model = ub["request"]["model"]
     want = {e["node"]: (phasor(e, "x", 0), phasor(e, "y", 0))
             for e in ub["unbalance_response"]["lines"][0]["nodes"]}
@@ -171,16 +175,43 @@ def test_superposition_is_the_unbalance_response():
         if not u:
             continue
         for comp, f in (("x", u), ("y", -1j * u)):
-            fr = frf({"speed": W, "sweep": {"values": [W], "input": "%s.%s" % (name, comp)},
-                      "output": {"nodes": ["disk1", "disk2"]}})
+            fr = frf(dict({"speed": W, "sweep": {"values": [W], "input": "%s.%s" % (name, comp)}},
+                          **nodes, **extra))
             for nd in fr["nodes"]:
                 got[nd["node"]][0] += f * phasor(nd, "x", 0)
                 got[nd["node"]][1] += f * phasor(nd, "y", 0)
-    worst = max(abs(g / w - 1) for n in want for g, w in zip(got[n], want[n]))
+    return got, want
+
+
+def largest_difference(got, want):
+    return max(abs(g / w - 1) for n in want for g, w in zip(got[n], want[n]))
+
+
+def test_superposition_is_the_unbalance_response():
+    W = 1500.0
+    got, want = superposition(W, {})
+    worst = largest_difference(got, want)
     print("measured: the paper rotor at %g rad/s: the unbalance response against the sum of "
           "frequency responses to forces at its unbalanced disks, largest relative difference "
           "%.1e" % (W, worst))
     check(worst <= 1e-10, (got, want))
+
+
+def test_superposition_about_the_operating_point():
+    """linearisation "loaded" in a 5 G pull-up: the unbalance response
+    solves the operating point at its speed, the frequency response once
+    for all its frequencies (another code path); the superposition holds
+    there, and the loaded response differs from the one at rest."""
+    W, pull_up = 1500.0, {"attitude": "pitch", "G": 5}
+    got, want = superposition(W, dict(pull_up, linearisation="loaded"))
+    worst = largest_difference(got, want)
+    rest_got, rest_want = superposition(W, pull_up)
+    moved = largest_difference(rest_want, want)
+    print("measured: the paper rotor at %g rad/s in a 5 G pull-up, linearised about its "
+          "operating point: the unbalance response against the superposed frequency "
+          "responses, largest relative difference %.1e; the response about the rest differs by "
+          "%.1e" % (W, worst, moved))
+    check(worst <= 1e-10 and moved > 1e-3, (worst, moved))
 
 
 def test_superposition_on_two_spools():
