@@ -340,6 +340,21 @@ static void chol_solve(const double *L, int k, double *x)
     }
 }
 
+/* The Cholesky factor of the k x k Gram matrix G in place, with the
+ * relative ridge 1e-13 trace(G) on its diagonal (the fitted sequences grow
+ * collinear as they decay); -1 for a zero or non-positive G. */
+static int ridge_chol(double *G, int k)
+{
+    double tr = 0;
+    for (int i = 0; i < k; i++)
+        tr += G[i * k + i];
+    if (!(tr > 0))
+        return -1;
+    for (int i = 0; i < k; i++)
+        G[i * k + i] += 1e-13 * tr;
+    return chol(G, k);
+}
+
 /* RRE over the samples Y_i = section (p + 1 - i) q back, i = 0 .. p + 1:
  * U = [Y_1 - Y_0, ..., Y_{p+1} - Y_p], gamma = G^-1 1 / (1' G^-1 1) with
  * G = U'U (the smallest |U gamma| with sum gamma = 1), limit sum gamma_i
@@ -361,19 +376,11 @@ static int rre(steady_protocol *s, int q, double *out)
                 acc += (Y[i + 1][k] - Y[i][k]) * (Y[j + 1][k] - Y[j][k]);
             G[i * P1 + j] = G[j * P1 + i] = acc;
         }
-    /* a relative ridge: the differences grow collinear as they decay */
-    double tr = 0;
-    for (int i = 0; i < P1; i++)
-        tr += G[i * P1 + i];
-    if (!(tr > 0))
-        return -1;
-    for (int i = 0; i < P1; i++) {
-        G[i * P1 + i] += 1e-13 * tr;
-        d[i] = 1;
-    }
     /* G d = 1 */
-    if (chol(G, P1) != 0)
+    if (ridge_chol(G, P1) != 0)
         return -1;
+    for (int i = 0; i < P1; i++)
+        d[i] = 1;
     chol_solve(G, P1, d);
     double sum = 0, abs_sum = 0;
     for (int i = 0; i < P1; i++)
@@ -406,7 +413,8 @@ int steady_rre_drift(const double *const *Y, int N, const double *psi, int m, do
     enum { K = STEADY_P + 1, CMAX = 1 + 2 * STEADY_DRIFT_MAX };
     if (m < 1 || m > STEADY_DRIFT_MAX)
         return -1;
-    int D = 1 + 2 * m, nc = 1 + 2 * m;
+    /* nc: the filter's degree D and the constraints' count, both 1 + 2 m */
+    int nc = 1 + 2 * m, D = nc;
     /* g(E) = (E - 1) prod_j (E^2 - 2 cos psi_j E + 1), g[a] the coefficient of E^a */
     double g[CMAX + 1] = {-1, 1};
     for (int j = 0; j < m; j++) {
@@ -430,7 +438,6 @@ int steady_rre_drift(const double *const *Y, int N, const double *psi, int m, do
         }
     double G[K * K], Z[K * CMAX], A[CMAX * K], b[CMAX], M[CMAX * CMAX], y[CMAX], d[K];
     int st = -1;
-    double tr = 0;
     for (int i = 0; i < K; i++)
         for (int j = 0; j <= i; j++) {
             double acc = 0;
@@ -438,13 +445,7 @@ int steady_rre_drift(const double *const *Y, int N, const double *psi, int m, do
                 acc += W[(size_t)i * N + k] * W[(size_t)j * N + k];
             G[i * K + j] = G[j * K + i] = acc;
         }
-    for (int i = 0; i < K; i++)
-        tr += G[i * K + i];
-    if (!(tr > 0))
-        goto done;
-    for (int i = 0; i < K; i++)   /* the relative ridge of rre */
-        G[i * K + i] += 1e-13 * tr;
-    if (chol(G, K) != 0)
+    if (ridge_chol(G, K) != 0)
         goto done;
     /* the constraints A gamma = b: the steady part of sum gamma_i Y_{i+D}
      * is its value at the latest sample, Y_{K-1+D} */
@@ -469,7 +470,6 @@ int steady_rre_drift(const double *const *Y, int N, const double *psi, int m, do
         for (int i = 0; i < K; i++)
             Z[i * nc + c] = col[i];
     }
-    double mt = 0;
     for (int r = 0; r < nc; r++)
         for (int c = 0; c < nc; c++) {
             double acc = 0;
@@ -477,11 +477,7 @@ int steady_rre_drift(const double *const *Y, int N, const double *psi, int m, do
                 acc += A[r * K + i] * Z[i * nc + c];
             M[r * nc + c] = acc;
         }
-    for (int r = 0; r < nc; r++)
-        mt += M[r * nc + r];
-    for (int r = 0; r < nc; r++)
-        M[r * nc + r] += 1e-13 * mt;
-    if (chol(M, nc) != 0)
+    if (ridge_chol(M, nc) != 0)
         goto done;
     memcpy(y, b, sizeof(double) * (size_t)nc);
     chol_solve(M, nc, y);
