@@ -16,6 +16,9 @@ Checked through build/rotor run:
   operating point's; the rest state is far off;
 - the maneuver stiffens the Hertz contacts, so the loaded Campbell's first
   mode is higher than the rest's;
+- two spools (the twin-spool rig, a Hertz inter-shaft bearing): the time
+  response in a pull-up settles on the operating point too; a frame that
+  only accelerates (4 g up) gives the modes of the rig at rest under 5 g;
 - squeeze-film dampers: the ring moves off its damper's centre under the
   load (eccentricity and damping from there), and a load that puts it at
   the clearance fails that speed, naming the damper;
@@ -89,17 +92,17 @@ def paper_request(analysis, **kw):
     return req
 
 
-def settles_on_operating_point(label, speed, tol, tol_f, **kw):
+def settles_on_operating_point(label, speed, tol, tol_f, request=paper_request, **kw):
     """The response's mean over its record (Newmark from the rest state,
     after 200 revolutions) against the Campbell operating point at speed:
-    disk positions (to tol) and bearing loads (to tol_f; None: not
+    output node positions (to tol) and bearing loads (to tol_f; None: not
     checked), relative to how far the operating point is from the rest
-    state (the varying compliance's ripple keeps the mean a little off)."""
-    c = rotor_result(paper_request("campbell", sweep={"values": [speed]},
-                                   linearisation="loaded", **kw))
+    state (the varying compliance's ripple keeps the mean a little off).
+    request(analysis, **kw) makes both requests (default the paper rotor's)."""
+    c = rotor_result(request("campbell", sweep={"values": [speed]}, linearisation="loaded", **kw))
     op, rest = c["campbell"]["operating_points"][0], c["model"]
-    r = rotor_result(paper_request("response", speed=speed,
-                                   solver={"transient_revs": 200, "record_revs": 32}, **kw))
+    r = rotor_result(request("response", speed=speed,
+                             solver={"transient_revs": 200, "record_revs": 32}, **kw))
     worst = moved = 0.0
     for o in r["orbit"]:
         want, at_rest = op["static"][o["node"]], rest["static"][o["node"]]
@@ -139,6 +142,55 @@ def test_internal_damping_response_settles_on_the_operating_point():
     settles_on_operating_point("internal damping 2e-4 s", 1000, 2e-2, None,
                                model={"disks": {"disk1": {"e": 0}, "disk2": {"e": 0}},
                                       "shaft": {"internal_damping": 2e-4}})
+
+
+def twin_spool_request(analysis, **kw):
+    """The twin-spool rig (HP at 1.3 times LP) without unbalance, its
+    inter-shaft bearing a Hertz ball bearing; output at the four disks."""
+    req = {"analysis": analysis, "preset": "twin-spool",
+           "model": {"disks": {d: {"e": 0} for d in ("disk1", "disk2", "disk3", "disk4")}},
+           "output": {"nodes": ["disk1", "disk2", "disk3", "disk4"]}}
+    req.update(kw)
+    return req
+
+
+def test_twin_spool_response_settles_on_the_operating_point():
+    """Two spools at their own speeds: the inter-shaft Hertz bearing is
+    linearised at its loaded relative displacement, its load (the spools'
+    share of the pull-up) with the others'."""
+    c = settles_on_operating_point("twin-spool, pitch G = 5", 600, 2e-3, 1e-3,
+                                   request=twin_spool_request, attitude="pitch", G=5)
+    loads = c["campbell"]["operating_points"][0]["bearing_loads"]
+    check("inter" in loads and abs(loads["inter"]["y"]) > 1, loads)
+
+
+def test_steady_acceleration_is_heavier_gravity():
+    """A frame that only accelerates (custom maneuver, no rotation) loads
+    every lumped mass as more gravity would: the twin-spool rig linearised
+    about its operating point under accel 4 g upwards has the modes of the
+    same rig at rest under 5 g (every Hertz contact, the inter-shaft one
+    included, at the heavier load), and both differ from 1 g's."""
+    g, speeds = 9.8, [300, 900]
+    accel = twin_spool_request("campbell", sweep={"values": speeds}, linearisation="loaded",
+                               attitude="custom",
+                               maneuver={"custom": {"omega": [0, 0, 0], "alpha": [0, 0, 0],
+                                                    "accel": [0, 4 * g, 0]}})
+    heavy = twin_spool_request("campbell", sweep={"values": speeds})
+    heavy["model"]["g"] = 5 * g
+    a = rotor_result(accel)["campbell"]["modes"]
+    h = rotor_result(heavy)["campbell"]["modes"]
+    one = rotor_result(twin_spool_request("campbell", sweep={"values": speeds}))["campbell"]["modes"]
+    worst = moved = 0.0
+    for ma, mh, m1 in zip(a, h, one):
+        for fa, fh, f1 in zip(ma["freq"], mh["freq"], m1["freq"]):
+            if fa is None or fh is None:
+                continue
+            worst = max(worst, abs(fa - fh) / fh)
+            moved = max(moved, abs(fh - f1) / fh)
+    print("measured: twin-spool at %s rad/s: modes linearised about the operating point under "
+          "accel 4 g against those at rest under 5 g: %.1e relative (5 g against 1 g: %.1e)"
+          % (speeds, worst, moved))
+    check(len(a) == len(h) and worst <= 1e-9 and moved > 1e-3, (len(a), len(h), worst, moved))
 
 
 SFD = {"R": 0.06477, "L": 0.02286, "c": 7.62e-5, "mu": 0.02797, "cavitation": "pi", "k": 2.5e7}
