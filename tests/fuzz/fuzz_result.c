@@ -1,6 +1,8 @@
 /* tests/fuzz/fuzz_result.c - libFuzzer harness (c): the result serializer.
  * The fuzz bytes pick a small valid request (analysis, attitude, G, speed,
- * rub flags, maneuver sense, a 2-point sweep, tiny solver sizes); every
+ * rub flags, maneuver sense, a 2-point sweep, tiny solver sizes; the
+ * linear analyses about the operating point, the frequency response, the
+ * critical speed map and a 2 x 2 regime map from a later byte); every
  * task runs, then api_job_result must give a result document that parses
  * as JSON (jansson, duplicates rejected) with no NaN or Infinity, whose
  * request_hash is the job's, or a 422 problem document for a failed run.
@@ -136,6 +138,35 @@ static json_t *build_request(bytes *b)
                            "continuation", (flags >> 5) & 1);
         json_object_set_new(r, "sweep", sw);
     }
+    /* later additions, from a byte past the ones above (so the older seeds
+     * mean what they did): the linear analyses about the operating point,
+     * the frequency response, the critical speed map, the regime map */
+    unsigned more = next(b);
+    const char *now = analysis;
+    if (strcmp(analysis, "campbell") == 0 && (more >> 1) & 1) {
+        now = "frequency_response";
+        json_object_set_new(r, "sweep", json_pack("{s:[f,f], s:s}", "values", num(b, 0, 3000),
+                                                  num(b, 0, 3000), "input",
+                                                  (more >> 4) & 1 ? "disk2.y" : "disk1.x"));
+    } else if (strcmp(analysis, "campbell") == 0 && (more >> 2) & 1) {
+        now = "critical_speed_map";
+        double kf = num(b, 1e5, 1e7), kt = num(b, 1e7, 1e10), top = num(b, 500, 4000);
+        json_object_set_new(r, "sweep",
+                            json_pack("{s:f, s:f, s:i, s:{s:i, s:f, s:f}}", "from", kf, "to", kt,
+                                      "points", 2, "speeds", "from", 0, "to", top, "step",
+                                      top / 2));
+    } else if (strcmp(analysis, "bifurcation") == 0 && (more >> 3) & 1) {
+        now = "regime_map";
+        json_object_set_new(r, "sweep",
+                            json_pack("{s:{s:s, s:[f,f]}, s:{s:s, s:[f,f]}}", "x", "param",
+                                      "speed", "values", num(b, 100, 3000), num(b, 100, 3000),
+                                      "y", "param", "G", "values", num(b, 0, 10),
+                                      num(b, 0, 10)));
+    }
+    json_object_set_new(r, "analysis", json_string(now));
+    if ((more & 1) && (strcmp(now, "campbell") == 0 || strcmp(now, "unbalance_response") == 0 ||
+                       strcmp(now, "frequency_response") == 0))
+        json_object_set_new(r, "linearisation", json_string("loaded"));
     return r;
 }
 
