@@ -262,7 +262,8 @@ void api_budget_estimate(const api_request *req, api_budget *out)
         double lines = 1 + (req->base.model.n_shafts > 1 ? req->base.model.n_shafts : 0);
         double refine = api_campbell_refine_evals(req);
         double trials = min2(refine, lines * CAMPBELL_REFINE_PER_LINE);
-        /* the result solves each speed's operating point again */
+        /* the result solves again each operating point an MPI rank found
+         * (the ranks' results do not carry them) */
         out->cpu_s = build_s + (points + trials) * per_speed + points * operating_s(req, dof) +
                      (builds_per_point(req) ? (points + trials) * build_s : 0);
         if (per_speed > out->uncancellable_s)
@@ -313,9 +314,8 @@ void api_budget_estimate(const api_request *req, api_budget *out)
     case ROTOR_ANALYSIS_UNBALANCE: {
         /* one line per spin ratio: at most one per shaft */
         double lines = req->base.model.n_shafts > 0 ? req->base.model.n_shafts : 1;
-        /* and the result solves each speed's operating point again */
         double per_speed = lines * (CAMPBELL_S_BASE + UNBALANCE_S_PER_DOF3 * dof * dof * dof) +
-                           2 * operating_s(req, dof);
+                           operating_s(req, dof);
         /* the peaks' solves: expected PEAK_SOLVES_PER_CURVE per node and
          * line, at most the budget */
         double peaks = min2(api_peak_solves(req), lines * req->n_out * PEAK_SOLVES_PER_CURVE) *

@@ -273,6 +273,9 @@ static void slot_release(rotor_point_result *s)
     free(s->amp);
     free(s->modes);
     free(s->vecs);
+    if (s->op)   /* a Campbell point's operating point is not carried: solved again */
+        free(s->op->x);
+    free(s->op);
 }
 
 api_status api_job_task_import(api_job *job, int i, const char *blob, size_t len)

@@ -198,6 +198,11 @@ typedef struct rotor_point_result {
     int n_modes;
     rotor_campbell_mode *modes;
     double *vecs;                 /* n_modes * 4 * dof (tracking data) */
+    /* campbell, unbalance response with linearisation loaded: the
+     * operating point the task linearised about (NULL: none kept, as for
+     * a point that ran on an MPI rank; rotor_sweep_operating_point then
+     * solves it again) */
+    rotor_operating_point *op;
     /* unbalance response: one line per distinct spin ratio of the
      * unbalanced shafts, each output node's x and y phasors [m] */
     int n_lines, n_nodes;

@@ -31,6 +31,26 @@ rotor_status rotor_campbell_point(const rotor_system *sys, double speed,
                                   rotor_campbell_mode *modes, double *vecs, int *n_modes,
                                   rotor_error *err)
 {
+    *n_modes = 0;
+    if (at == ROTOR_LINEARISE_REST)
+        return campbell_point_about(sys, speed, mv, NULL, max_modes, max_zeta, modes, vecs,
+                                    n_modes, err);
+    rotor_operating_point op;
+    if (!(op.x = dense_alloc(sys->n, 1)))
+        return rotor_fail(err, ROTOR_ENOMEM, "rotor_campbell_point", "out of memory");
+    rotor_status st = rotor_operating_point_at(sys, mv, speed, &op, err);
+    if (st == ROTOR_OK)
+        st = campbell_point_about(sys, speed, mv, &op, max_modes, max_zeta, modes, vecs, n_modes,
+                                  err);
+    free(op.x);
+    return st;
+}
+
+rotor_status campbell_point_about(const rotor_system *sys, double speed,
+                                  const rotor_maneuver *mv, const rotor_operating_point *op,
+                                  int max_modes, double max_zeta, rotor_campbell_mode *modes,
+                                  double *vecs, int *n_modes, rotor_error *err)
+{
     int n = sys->n, N = 2 * n;
     *n_modes = 0;
     rotor_status st = ROTOR_OK;
@@ -42,8 +62,7 @@ rotor_status rotor_campbell_point(const rotor_system *sys, double speed,
         st = rotor_fail(err, ROTOR_ENOMEM, "rotor_campbell_point", "out of memory");
         goto done;
     }
-    if ((st = system_linearised_at(sys, mv, speed, at, K, D, err)) != ROTOR_OK)
-        goto done;
+    system_linearised(sys, mv, speed, op, K, D);
     /* M^-1 [K D] */
     for (int i = 0; i < n; i++)
         for (int j = 0; j < n; j++) {

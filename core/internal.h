@@ -253,6 +253,13 @@ void system_linear_bearing_load(const rotor_system *sys, int b, const double *x,
 /* Spin speed ratio of the shaft that disk d sits on. */
 double system_disk_ratio(const rotor_system *sys, int d);
 
+/* rotor_campbell_point about operating point op (NULL: the static
+ * equilibrium at rest), solved by the caller. */
+rotor_status campbell_point_about(const rotor_system *sys, double speed,
+                                  const rotor_maneuver *mv, const rotor_operating_point *op,
+                                  int max_modes, double max_zeta, rotor_campbell_mode *modes,
+                                  double *vecs, int *n_modes, rotor_error *err);
+
 /* ---- unbalance response (core/unbalance.c) --------------------------------- */
 
 /* A frequency response point: the phasors of the output nodes (x, y) to
@@ -265,9 +272,11 @@ rotor_status frequency_point(const rotor_system *sys, const rotor_run *run,
                              rotor_error *err);
 /* One speed of an unbalance-response sweep: the phasors of run's output
  * nodes for every excitation line (rotor_unbalance_ratios) into r (its
- * phasors allocated here, freed with the result). */
+ * phasors allocated here, freed with the result), the system linearised
+ * about op (NULL: the static equilibrium at rest). */
 rotor_status unbalance_point(const rotor_system *sys, const rotor_run *run,
-                             rotor_point_result *r, rotor_error *err);
+                             const rotor_operating_point *op, rotor_point_result *r,
+                             rotor_error *err);
 
 /* The phasors at output node `node` of run, on the line of spin ratio
  * `ratio` only: {x re, x im, y re, y im} [m]. */

@@ -45,6 +45,9 @@ static void result_free(rotor_point_result *r)
     free(r->phasors);
     free(r->critical);
     free(r->other);
+    if (r->op)
+        free(r->op->x);
+    free(r->op);
 }
 
 void rotor_sweep_free(rotor_sweep *sw)
@@ -442,12 +445,14 @@ rotor_status rotor_sweep_operating_point(const rotor_sweep *sw, int i, rotor_ope
 {
     if (i < 0 || i >= sw->nx || sw->ny > 0)
         return rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_operating_point", "no point %d", i);
-    if (sw->frf_loaded) {
-        memcpy(op->x, sw->frf_op.x, (size_t)sw->base_sys->n * sizeof *op->x);
+    /* the one a task kept (the frequency response's, or point i's) */
+    const rotor_operating_point *kept = sw->frf_loaded ? &sw->frf_op : sw->res[i].op;
+    if (kept) {
         double *x = op->x;
-        *op = sw->frf_op;
+        memcpy(x, kept->x, (size_t)sw->base_sys->n * sizeof *x);
+        *op = *kept;
         op->x = x;
-        return frf_linearised(sw, err);
+        return sw->frf_loaded ? frf_linearised(sw, err) : ROTOR_OK;
     }
     rotor_point p;
     rotor_system *own;
@@ -691,6 +696,25 @@ rotor_status rotor_critical_intersections(const rotor_sweep *sw, int mode, const
     return ROTOR_OK;
 }
 
+/* A linear point's operating point at its speed into r->op (kept with the
+ * result for rotor_sweep_operating_point); none kept where it failed. */
+static rotor_status point_operating_point(const rotor_system *sys, const rotor_run *run,
+                                          rotor_point_result *r, rotor_error *err)
+{
+    if (!(r->op = calloc(1, sizeof *r->op)) || !(r->op->x = dense_alloc(sys->n, 1))) {
+        free(r->op);
+        r->op = NULL;
+        return rotor_fail(err, ROTOR_ENOMEM, "rotor_sweep_run_task", "out of memory");
+    }
+    rotor_status st = rotor_operating_point_at(sys, &run->maneuver, run->speed, r->op, err);
+    if (st != ROTOR_OK) {
+        free(r->op->x);
+        free(r->op);
+        r->op = NULL;
+    }
+    return st;
+}
+
 static rotor_status run_cell(rotor_sweep *sw, int i, const volatile int *cancel, rotor_error *err)
 {
     rotor_point_result *r = &sw->res[i];
@@ -712,6 +736,10 @@ static rotor_status run_cell(rotor_sweep *sw, int i, const volatile int *cancel,
     }
     st = point_at(sw, sw->values[i % sw->nx], sw->ny > 0 ? &sw->values_y[i / sw->nx] : NULL, &p,
                   &own, &sys, &perr);
+    int linear = sw->cfg.analysis == ROTOR_ANALYSIS_CAMPBELL ||
+                 sw->cfg.analysis == ROTOR_ANALYSIS_UNBALANCE;
+    if (st == ROTOR_OK && linear && p.run.linearise == ROTOR_LINEARISE_LOADED)
+        st = point_operating_point(sys, &p.run, r, &perr);
     if (st == ROTOR_OK) {
         if (sw->cfg.analysis == ROTOR_ANALYSIS_CAMPBELL) {
             int mm = sw->cfg.max_modes;
@@ -720,11 +748,11 @@ static rotor_status run_cell(rotor_sweep *sw, int i, const volatile int *cancel,
             if (!r->modes || !r->vecs)
                 st = rotor_fail(&perr, ROTOR_ENOMEM, "rotor_sweep_run_task", "out of memory");
             else
-                st = rotor_campbell_point(sys, p.run.speed, &p.run.maneuver, p.run.linearise, mm,
+                st = campbell_point_about(sys, p.run.speed, &p.run.maneuver, r->op, mm,
                                           campbell_max_zeta(sw), r->modes, r->vecs,
                                           &r->n_modes, &perr);
         } else if (sw->cfg.analysis == ROTOR_ANALYSIS_UNBALANCE) {
-            st = unbalance_point(sys, &p.run, r, &perr);
+            st = unbalance_point(sys, &p.run, r->op, r, &perr);
         } else if (sw->cfg.analysis == ROTOR_ANALYSIS_FREQUENCY_RESPONSE) {
             if ((st = frf_linearised(sw, &perr)) == ROTOR_OK)
                 st = frequency_point(sys, &p.run, frf_op(sw), r, &perr);

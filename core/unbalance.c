@@ -118,7 +118,8 @@ rotor_status rotor_unbalance_response(const rotor_system *sys, const rotor_maneu
 }
 
 rotor_status unbalance_point(const rotor_system *sys, const rotor_run *run,
-                             rotor_point_result *r, rotor_error *err)
+                             const rotor_operating_point *op, rotor_point_result *r,
+                             rotor_error *err)
 {
     int n = sys->n, nl = rotor_unbalance_ratios(&sys->model, r->line_ratio), nn = run->n_out;
     r->n_lines = nl;
@@ -132,9 +133,10 @@ rotor_status unbalance_point(const rotor_system *sys, const rotor_run *run,
         goto done;
     }
     /* K and D once for the speed; one solve per excitation line */
-    if (nl > 0 &&
-        (st = work_make(sys, &run->maneuver, run->linearise, run->speed, &w, err)) != ROTOR_OK)
+    if (nl > 0 && (st = work_alloc(sys, &w, err)) != ROTOR_OK)
         goto done;
+    if (nl > 0)
+        system_linearised(sys, &run->maneuver, run->speed, op, w.K, w.D);
     for (int l = 0; l < nl && st == ROTOR_OK; l++) {
         st = unbalance_solve(sys, w.K, w.D, run->speed, r->line_ratio[l], w.A, w.F, w.ipiv, Xr,
                              Xi, err);

@@ -27,6 +27,11 @@ CASES = {
                       sweep={"param": "G", "from": 0, "to": 5, "step": 0.5}),
     "campbell": {"analysis": "campbell", "sweep": {"param": "speed", "from": 0, "to": 3000,
                                                     "step": 100}},
+    # about the operating point: rotor run keeps each speed's for the
+    # result, the ranks' results do not carry it (solved again on rank 0)
+    "campbell_loaded": {"analysis": "campbell", "attitude": "pitch", "G": 5,
+                        "linearisation": "loaded",
+                        "sweep": {"param": "speed", "from": 0, "to": 3000, "step": 250}},
     "regime_map": dict(PAPER, analysis="regime_map", solver=SMALL,
                        sweep={"x": {"param": "speed", "from": 500, "to": 2500, "step": 500},
                               "y": {"param": "G", "values": [0, 3, 6]}}),
@@ -115,6 +120,10 @@ def test_waterfall_equals_rotor_run():
 
 def test_campbell_equals_rotor_run():
     equal_for_ranks("campbell")
+
+
+def test_loaded_campbell_equals_rotor_run():
+    equal_for_ranks("campbell_loaded", ranks=(2,))
 
 
 def test_regime_map_equals_rotor_run():
