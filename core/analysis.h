@@ -291,8 +291,9 @@ const rotor_system *rotor_sweep_system(const rotor_sweep *sw);
 
 /* The operating point line sweep point i's linear analysis linearised
  * about (rotor_run.linearise: at its speed, or the static equilibrium at
- * rest), its system built again as the task did; op->x holds the point's
- * DOF (the base system's: a sweep's points share the layout). */
+ * rest): the one its task kept, else solved again on its system built as
+ * the task did; op->x holds the point's DOF (the base system's: a sweep's
+ * points share the layout). */
 rotor_status rotor_sweep_operating_point(const rotor_sweep *sw, int i, rotor_operating_point *op,
                                          rotor_error *err);
 

@@ -84,6 +84,14 @@ LOADED = {"analysis": "campbell", "attitude": "pitch", "G": 5, "linearisation": 
           "sweep": {"values": [500, 1500]}}
 LOADED_FAILED = dict(LOADED, G=10)
 LOADED_TABLE = dict(TABLE, attitude="yaw", G=3, linearisation="loaded")
+# the frequency response's one operating point (solved with the sweep, its
+# failure every frequency's at G = 10) and the unbalance response's kept
+# with each speed's result (its peak's trials solve their own)
+LOADED_FREQUENCY = dict(LOADED, analysis="frequency_response", speed=1500,
+                        sweep={"values": [300, 560, 900], "input": "disk2.y"})
+LOADED_FREQUENCY_FAILED = dict(LOADED_FREQUENCY, G=10)
+LOADED_UNBALANCE = dict(MARGINS, attitude="pitch", G=5, linearisation="loaded",
+                        sweep={"param": "speed", "values": [300, 590, 900]})
 DIVERGE = {"analysis": "response", "speed": 2400, "rub": {"disk1": True, "disk2": True},
            "model": {"disks": {"disk1": {"rub": {"mu": 0.3}}}},
            "solver": {"transient_revs": 50, "record_revs": 16, "steps_per_rev": 64}}
@@ -199,6 +207,8 @@ def main():
     mar, con = write(MARGINS), write(CONICAL)
     inter, inrun = write(INTERNAL), write(INTERNAL_RUN)
     loaded, lfail, ltab = write(LOADED), write(LOADED_FAILED), write(LOADED_TABLE)
+    lfrq, lffail, lunb = write(LOADED_FREQUENCY), write(LOADED_FREQUENCY_FAILED), \
+        write(LOADED_UNBALANCE)
     try:
         cli("rotor preset paper", ["preset", "paper"], 0)
         cli("rotor validate (good)", ["validate", req], 0)
@@ -228,10 +238,16 @@ def main():
             ["run", lfail, "-o", os.devnull], 0)
         cli("rotor run Campbell about the operating point over a bearing table",
             ["run", ltab, "--threads", "2", "-o", os.devnull], 0)
+        cli("rotor run frequency response about the operating point, its peaks",
+            ["run", lfrq, "--threads", "2", "-o", os.devnull], 0)
+        cli("rotor run frequency response about an operating point that fails",
+            ["run", lffail, "-o", os.devnull], 0)
+        cli("rotor run unbalance response about the operating point, its peaks",
+            ["run", lunb, "--threads", "2", "-o", os.devnull], 0)
         daemon_session()
     finally:
         for f in (req, bad, sweep, div, unb, tab, crit, frq, mar, con, inter, inrun, loaded,
-                  lfail, ltab):
+                  lfail, ltab, lfrq, lffail, lunb):
             os.unlink(f)
     failed = results.count(False)
     print("%d passed, %d failed" % (len(results) - failed, failed))
