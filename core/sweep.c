@@ -34,6 +34,15 @@ struct rotor_sweep {
     rotor_error frf_err;
 };
 
+/* Frees a kept operating point (NULL: none) and sets it to NULL. */
+static void op_free(rotor_operating_point **op)
+{
+    if (*op)
+        free((*op)->x);
+    free(*op);
+    *op = NULL;
+}
+
 static void result_free(rotor_point_result *r)
 {
     free(r->lyapunov);
@@ -45,9 +54,7 @@ static void result_free(rotor_point_result *r)
     free(r->phasors);
     free(r->critical);
     free(r->other);
-    if (r->op)
-        free(r->op->x);
-    free(r->op);
+    op_free(&r->op);
 }
 
 void rotor_sweep_free(rotor_sweep *sw)
@@ -702,16 +709,12 @@ static rotor_status point_operating_point(const rotor_system *sys, const rotor_r
                                           rotor_point_result *r, rotor_error *err)
 {
     if (!(r->op = calloc(1, sizeof *r->op)) || !(r->op->x = dense_alloc(sys->n, 1))) {
-        free(r->op);
-        r->op = NULL;
+        op_free(&r->op);
         return rotor_fail(err, ROTOR_ENOMEM, "rotor_sweep_run_task", "out of memory");
     }
     rotor_status st = rotor_operating_point_at(sys, &run->maneuver, run->speed, r->op, err);
-    if (st != ROTOR_OK) {
-        free(r->op->x);
-        free(r->op);
-        r->op = NULL;
-    }
+    if (st != ROTOR_OK)
+        op_free(&r->op);
     return st;
 }
 

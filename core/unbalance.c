@@ -133,10 +133,11 @@ rotor_status unbalance_point(const rotor_system *sys, const rotor_run *run,
         goto done;
     }
     /* K and D once for the speed; one solve per excitation line */
-    if (nl > 0 && (st = work_alloc(sys, &w, err)) != ROTOR_OK)
-        goto done;
-    if (nl > 0)
+    if (nl > 0) {
+        if ((st = work_alloc(sys, &w, err)) != ROTOR_OK)
+            goto done;
         system_linearised(sys, &run->maneuver, run->speed, op, w.K, w.D);
+    }
     for (int l = 0; l < nl && st == ROTOR_OK; l++) {
         st = unbalance_solve(sys, w.K, w.D, run->speed, r->line_ratio[l], w.A, w.F, w.ipiv, Xr,
                              Xi, err);
