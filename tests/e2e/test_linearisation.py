@@ -155,9 +155,9 @@ def twin_spool_request(analysis, **kw):
 
 
 def test_twin_spool_response_settles_on_the_operating_point():
-    """Two spools at their own speeds: the inter-shaft Hertz bearing is
-    linearised at its loaded relative displacement, its load (the spools'
-    share of the pull-up) with the others'."""
+    """Two spools at their own speeds: the operating point holds the
+    inter-shaft Hertz bearing's load (the spools' share of the pull-up)
+    with the others', as the time response does."""
     c = settles_on_operating_point("twin-spool, pitch G = 5", 600, 2e-3, 1e-3,
                                    request=twin_spool_request, attitude="pitch", G=5)
     loads = c["campbell"]["operating_points"][0]["bearing_loads"]

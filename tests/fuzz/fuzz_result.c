@@ -140,13 +140,15 @@ static json_t *build_request(bytes *b)
     }
     /* later additions, from a byte past the ones above (so the older seeds
      * mean what they did): the linear analyses about the operating point,
-     * the frequency response, the critical speed map, the regime map */
+     * the frequency response, the critical speed map, the regime map (their
+     * numbers read in order, into locals: not as json_pack's arguments,
+     * whose order C leaves open) */
     unsigned more = next(b);
     const char *now = analysis;
     if (strcmp(analysis, "campbell") == 0 && (more >> 1) & 1) {
         now = "frequency_response";
-        json_object_set_new(r, "sweep", json_pack("{s:[f,f], s:s}", "values", num(b, 0, 3000),
-                                                  num(b, 0, 3000), "input",
+        double w0 = num(b, 0, 3000), w1 = num(b, 0, 3000);
+        json_object_set_new(r, "sweep", json_pack("{s:[f,f], s:s}", "values", w0, w1, "input",
                                                   (more >> 4) & 1 ? "disk2.y" : "disk1.x"));
     } else if (strcmp(analysis, "campbell") == 0 && (more >> 2) & 1) {
         now = "critical_speed_map";
@@ -157,11 +159,12 @@ static json_t *build_request(bytes *b)
                                       top / 2));
     } else if (strcmp(analysis, "bifurcation") == 0 && (more >> 3) & 1) {
         now = "regime_map";
+        double x0 = num(b, 100, 3000), x1 = num(b, 100, 3000), y0 = num(b, 0, 10),
+               y1 = num(b, 0, 10);
         json_object_set_new(r, "sweep",
                             json_pack("{s:{s:s, s:[f,f]}, s:{s:s, s:[f,f]}}", "x", "param",
-                                      "speed", "values", num(b, 100, 3000), num(b, 100, 3000),
-                                      "y", "param", "G", "values", num(b, 0, 10),
-                                      num(b, 0, 10)));
+                                      "speed", "values", x0, x1, "y", "param", "G", "values", y0,
+                                      y1));
     }
     json_object_set_new(r, "analysis", json_string(now));
     if ((more & 1) && (strcmp(now, "campbell") == 0 || strcmp(now, "unbalance_response") == 0 ||
