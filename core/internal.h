@@ -415,7 +415,6 @@ steady_action steady_transient(steady_protocol *s, const rotor_integrator *it, d
 /* At each section of the record (the state there): 1 when the record may
  * end here (a periodic response seen max(8, 4q) times). */
 int steady_record(steady_protocol *s, const double *x, const double *v);
-/* The period found (sections; 0: none), extrapolations taken. */
 /* Reduced rank extrapolation of a sequence whose steady part drifts with
  * m known phases (docs/model.md s9): the samples Y[0 .. STEADY_RRE_SAMPLES(m)
  * - 1] (N values each, the latest last) are a + sum_j Re(B_j e^{i psi_j
@@ -424,6 +423,7 @@ int steady_record(steady_protocol *s, const double *x, const double *v);
  * extrapolation's rule).  1 <= m <= 4. */
 #define STEADY_RRE_SAMPLES(m) (12 + 2 * (m))
 int steady_rre_drift(const double *const *Y, int N, const double *psi, int m, double *out);
+/* The period found (sections; 0: none), extrapolations taken. */
 int steady_period(const steady_protocol *s);
 int steady_jumps(const steady_protocol *s);
 

@@ -26,9 +26,8 @@ struct rotor_sweep {
     double *speeds;              /* critical map: each point's Campbell speeds */
     /* a frequency response's frequencies all run at its one speed, on the
      * base system (its model at that speed) and, with linearisation
-     * loaded, about the operating point there, solved once: frf_op, or
-     * its failure, every frequency's */
-    int frf_loaded;
+     * loaded, about the operating point there, solved once: frf_op (its
+     * x allocated only then), or its failure, every frequency's */
     rotor_operating_point frf_op;
     rotor_status frf_status;
     rotor_error frf_err;
@@ -90,7 +89,6 @@ static rotor_status frf_prepare(rotor_sweep *sw, rotor_error *err)
         return ROTOR_OK;
     if (!(sw->frf_op.x = dense_alloc(sw->base_sys->n, 1)))
         return rotor_fail(err, ROTOR_ENOMEM, "rotor_sweep_create", "out of memory");
-    sw->frf_loaded = 1;
     sw->frf_status = rotor_operating_point_at(sw->base_sys, &sw->base.run.maneuver,
                                               sw->base.run.speed, &sw->frf_op, &sw->frf_err);
     return ROTOR_OK;
@@ -415,7 +413,7 @@ rotor_status sweep_campbell_roots_at(const rotor_sweep *sw, double speed, double
  * one operating point; frf_linearised: that point's failure, if it failed. */
 static const rotor_operating_point *frf_op(const rotor_sweep *sw)
 {
-    return sw->frf_loaded ? &sw->frf_op : NULL;
+    return sw->frf_op.x ? &sw->frf_op : NULL;
 }
 
 static rotor_status frf_linearised(const rotor_sweep *sw, rotor_error *err)
@@ -453,13 +451,13 @@ rotor_status rotor_sweep_operating_point(const rotor_sweep *sw, int i, rotor_ope
     if (i < 0 || i >= sw->nx || sw->ny > 0)
         return rotor_fail(err, ROTOR_EINVAL, "rotor_sweep_operating_point", "no point %d", i);
     /* the one a task kept (the frequency response's, or point i's) */
-    const rotor_operating_point *kept = sw->frf_loaded ? &sw->frf_op : sw->res[i].op;
+    const rotor_operating_point *kept = frf_op(sw) ? frf_op(sw) : sw->res[i].op;
     if (kept) {
         double *x = op->x;
         memcpy(x, kept->x, (size_t)sw->base_sys->n * sizeof *x);
         *op = *kept;
         op->x = x;
-        return sw->frf_loaded ? frf_linearised(sw, err) : ROTOR_OK;
+        return frf_op(sw) ? frf_linearised(sw, err) : ROTOR_OK;
     }
     rotor_point p;
     rotor_system *own;

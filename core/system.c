@@ -527,14 +527,13 @@ done:
     return st;
 }
 
-/* Every bearing slot of op zero (the model's bearings are filled after). */
+/* Every bearing slot of op zero, its state array kept (the model's
+ * bearings are filled after). */
 static void op_clear(rotor_operating_point *op)
 {
-    memset(op->load, 0, sizeof op->load);
-    memset(op->tangent, 0, sizeof op->tangent);
-    memset(op->sfd, 0, sizeof op->sfd);
-    memset(op->sfd_eps, 0, sizeof op->sfd_eps);
-    memset(op->sfd_C, 0, sizeof op->sfd_C);
+    double *x = op->x;
+    memset(op, 0, sizeof *op);
+    op->x = x;
 }
 
 void rotor_system_rest_point(const rotor_system *s, rotor_operating_point *op)
